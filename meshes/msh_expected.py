@@ -123,6 +123,7 @@ def expected_from_model(gmsh, name, version, binary, save_all, note=""):
     area, amin, amax, n2d = _summary_2d(elems2d, coord)
     groups = []
     point_groups = {}
+    point_nodes = {}
     for dim, ptag in phys:
         gname = model.getPhysicalName(dim, ptag)
         ne = 0
@@ -132,6 +133,9 @@ def expected_from_model(gmsh, name, version, binary, save_all, note=""):
         gnodes, gxyz = model.mesh.getNodesForPhysicalGroup(dim, ptag)
         groups.append({"dim": dim, "tag": ptag, "name": gname,
                        "num_elements": ne, "num_nodes": len(gnodes)})
+        if dim == 0:
+            point_nodes[gname] = [{"node_tag": int(t), "xyz": [float(v) for v in gxyz[3 * i:3 * i + 3]]}
+                                  for i, t in enumerate(gnodes)]
         if dim == 0 and len(gnodes) == 1:
             point_groups[gname] = {"node_tag": int(gnodes[0]),
                                    "xyz": [float(v) for v in gxyz[:3]]}
@@ -148,6 +152,7 @@ def expected_from_model(gmsh, name, version, binary, save_all, note=""):
             g["num_nodes"] = 0
         point_groups_model = point_groups
         point_groups = {}
+        point_nodes = {}
     multi = [{"dim": d, "entity": t, "physical_tags": p}
              for (d, t), p in sorted(ent_phys.items()) if len(p) > 1]
     nt = sorted(node_set)
@@ -174,6 +179,7 @@ def expected_from_model(gmsh, name, version, binary, save_all, note=""):
         "area_formula": "tri 0.5|(p1-p0)x(p2-p0)|, quad 0.5|(p2-p0)x(p3-p1)|, corner nodes only",
         "corner_angle_deg": {"min": amin, "max": amax},
         "point_groups": point_groups,
+        "point_group_nodes": point_nodes,
     }
     if lost:
         out["physical_tags_lost_in_file"] = True
