@@ -655,6 +655,12 @@ fn ascii_errors_name_the_line_and_what_was_expected() {
             "4.1 or 2.2",
         ),
         ("hello\n", "hello", 1, "$MeshFormat"),
+        (
+            "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n2 1 0 1\n1\n0 nan 0\n$EndNodes\n",
+            "node 1",
+            7,
+            "not a finite number",
+        ),
         ("", "", 1, "empty"),
         (
             "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 1 1 1\n2 1 0 1\n1\n0 0 x\n$EndNodes\n",

@@ -517,6 +517,12 @@ impl Builder {
         p: Point3<f64>,
         entity: u32,
     ) -> Result<(), MshError> {
+        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+            return Err(c.invalid(
+                loc,
+                format!("node {tag} has a coordinate that is not a finite number ({p:?})"),
+            ));
+        }
         let index = u32::try_from(self.mesh.nodes.len())
             .map_err(|_| c.invalid(loc, "more than 4 billion nodes".into()))?;
         if self.tag_to_index.insert(tag, index).is_some() {
