@@ -881,3 +881,42 @@ fn errors_display_without_location_for_io() {
     assert!(matches!(err, MshError::Io { .. }));
     assert!(err.to_string().contains("/nonexistent/dir/cabinet.msh"));
 }
+
+#[test]
+fn partitioned_and_parametric_files_read_like_plain_ones() {
+    // Gmsh may renumber nodes between these writes, so groups are compared by the
+    // coordinates of their nodes (rounded to 1e-9 m).
+    let dir = data_dir();
+    let groups = |n: &str| {
+        let m = read_msh(dir.join(n)).unwrap().0;
+        m.groups
+            .iter()
+            .map(|g| {
+                let pts: BTreeSet<[i64; 3]> = g
+                    .nodes
+                    .iter()
+                    .map(|&i| {
+                        let p = m.nodes[i as usize];
+                        [p.x, p.y, p.z].map(|v| (v * 1e9).round() as i64)
+                    })
+                    .collect();
+                ((g.dim, g.tag), (g.elements.len(), pts))
+            })
+            .collect::<BTreeMap<_, _>>()
+    };
+    let reference = groups("partitioned_v22_ascii.msh");
+    assert_eq!(reference.len(), 3);
+    for f in [
+        "partitioned_v41_ascii.msh",
+        "partitioned_v41_bin.msh",
+        "parametric_v41_ascii.msh",
+        "parametric_v41_bin.msh",
+    ] {
+        let g = groups(f);
+        for (k, (ne, pts)) in &reference {
+            assert!(!pts.is_empty(), "group {k:?} is empty in the 2.2 file");
+            assert_eq!(&g[k].0, ne, "{f}: elements of group {k:?}");
+            assert_eq!(&g[k].1, pts, "{f}: nodes of group {k:?}");
+        }
+    }
+}

@@ -3,7 +3,8 @@
 //!
 //! The reader is our own code, written from the format description in the Gmsh reference
 //! manual ("MSH file format", sections 10.1 and 10.2.2 of the Gmsh 4 manual). It reads
-//! `$MeshFormat`, `$PhysicalNames`, `$Entities`, `$Nodes` and `$Elements`, skips every other
+//! `$MeshFormat`, `$PhysicalNames`, `$Entities`, `$PartitionedEntities`, `$Nodes` and
+//! `$Elements`, skips every other
 //! section, and keeps element types 1 (line), 2 (triangle), 3 (quad) and 15 (point); other
 //! types are counted in [`Mesh::skipped`](crate::mesh::Mesh::skipped) and never mis-read.
 //! Files compressed with gzip (`.msh.gz`) are decompressed transparently.
@@ -421,6 +422,7 @@ fn parse_plain(bytes: &[u8], file: &str) -> Result<(Mesh, MshFormat), MshError> 
         match tok {
             b"$PhysicalNames" => parse_physical_names(&mut c, &mut b)?,
             b"$Entities" if v4 => v4::entities(&mut c, &mut b)?,
+            b"$PartitionedEntities" if v4 => v4::partitioned_entities(&mut c, &mut b)?,
             b"$Nodes" if v4 => v4::nodes(&mut c, &mut b)?,
             b"$Elements" if v4 => v4::elements(&mut c, &mut b)?,
             b"$Nodes" => v2::nodes(&mut c, &mut b)?,

@@ -82,6 +82,57 @@ pub(crate) fn entities(c: &mut Cursor<'_>, b: &mut Builder) -> Result<(), MshErr
     c.expect_word("$EndEntities")
 }
 
+/// `$PartitionedEntities` (meshes partitioned by Gmsh): the partition entities that the
+/// node and element blocks then refer to, each with its own physical tags.
+pub(crate) fn partitioned_entities(c: &mut Cursor<'_>, b: &mut Builder) -> Result<(), MshError> {
+    with_fields(c, |f| {
+        f.size("number of partitions")?;
+        let nghost = f.size("number of ghost entities")?;
+        for _ in 0..nghost {
+            f.int("ghost entity tag")?;
+            f.int("ghost entity partition")?;
+        }
+        let mut counts = [0u64; 4];
+        for n in counts.iter_mut() {
+            *n = f.size("number of partitioned entities")?;
+        }
+        for (dim, &n) in counts.iter().enumerate() {
+            for _ in 0..n {
+                let tag = int_i32(f, "partitioned entity tag")?;
+                f.int("parent entity dimension")?;
+                f.int("parent entity tag")?;
+                let nparts = f.size("number of partitions of the entity")?;
+                for _ in 0..nparts {
+                    f.int("partition tag")?;
+                }
+                for _ in 0..if dim == 0 { 3 } else { 6 } {
+                    f.float("partitioned entity coordinate")?;
+                }
+                let nphys = f.size("number of physical tags")?;
+                let mut phys = Vec::with_capacity(capacity(f.cursor(), nphys, 2));
+                for _ in 0..nphys {
+                    phys.push(int_i32(f, "physical tag")?.saturating_abs());
+                }
+                if dim > 0 {
+                    let nbound = f.size("number of bounding entities")?;
+                    for _ in 0..nbound {
+                        f.int("bounding entity tag")?;
+                    }
+                }
+                let i = b.entity(dim as u8, tag) as usize;
+                let e = &mut b.mesh.entities[i];
+                for p in phys {
+                    if !e.physical_tags.contains(&p) {
+                        e.physical_tags.push(p);
+                    }
+                }
+            }
+        }
+        Ok(())
+    })?;
+    c.expect_word("$EndPartitionedEntities")
+}
+
 /// `$Nodes`: entity blocks of tags then coordinates (plus parametric coordinates).
 pub(crate) fn nodes(c: &mut Cursor<'_>, b: &mut Builder) -> Result<(), MshError> {
     with_fields(c, |f| {
