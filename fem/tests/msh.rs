@@ -920,3 +920,23 @@ fn partitioned_and_parametric_files_read_like_plain_ones() {
         }
     }
 }
+
+#[test]
+fn vtu_of_the_cabinet_has_every_shell_element_and_field() {
+    use fem::io::vtk::{Field, cell_count, write_vtu};
+    let (m, _) = read_msh(meshes_dir().join("cabinet_2k.msh")).unwrap();
+    let disp: Vec<[f64; 3]> = m.nodes.iter().map(|p| [p.y, 0.0, -p.x]).collect();
+    let nc = cell_count(&m);
+    let area: Vec<f64> = m.shell_elements().map(|(_, e)| m.element_area(e)).collect();
+    let mut buf = Vec::new();
+    write_vtu(&m, &[Field::PointVector("mode_1", &disp), Field::CellScalar("area", &area)], &mut buf).unwrap();
+    let text = String::from_utf8(buf.clone()).unwrap();
+    assert!(text.contains(&format!("NumberOfPoints=\"{}\" NumberOfCells=\"{nc}\"", m.nodes.len())));
+    assert!(text.contains("Name=\"mode_1\" NumberOfComponents=\"3\""));
+    if let Ok(dir) = std::env::var("DRUMVIB_KEEP_VTU") {
+        std::fs::write(Path::new(&dir).join("cabinet_2k.vtu"), &buf).unwrap();
+    }
+    // A field of the wrong length is refused.
+    let err = write_vtu(&m, &[Field::CellScalar("bad", &area[1..])], Vec::new()).unwrap_err();
+    assert!(err.to_string().contains("bad"));
+}
