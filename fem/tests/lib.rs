@@ -1,1 +1,7 @@
+//! Integration tests of the `fem` crate (one test binary).
 
+mod element_common;
+mod element_invariants;
+mod element_patch;
+mod element_point_mass;
+mod plate_benchmarks;

@@ -1,0 +1,255 @@
+//! Membrane kernels with drilling rotations.
+//!
+//! Local membrane DOFs per node: `(u, v, θz)`.
+//!
+//! # Quadrilateral: Allman-type field + Hughes–Brezzi drilling + incompatible modes
+//!
+//! Ibrahimbegovic, Taylor & Wilson, "A robust quadrilateral membrane finite element
+//! with drilling degrees of freedom", IJNME 30 (1990) 445–457, built on Hughes &
+//! Brezzi, "On drilling degrees of freedom", CMAME 72 (1989) 105–121:
+//!
+//! ```text
+//! u = Σᵢ Nᵢ uᵢ + Σₖ Mₖ (θⱼ − θᵢ)/8 · (yⱼ − yᵢ)            (edge k from node i to j)
+//! v = Σᵢ Nᵢ vᵢ + Σₖ Mₖ (θⱼ − θᵢ)/8 · (xᵢ − xⱼ)
+//!   + incompatible modes (1 − ξ²) α₁ + (1 − η²) α₂  (and α₃, α₄ for v)
+//! θ = Σᵢ Nᵢ θᵢ,   ω(u) = ½ (∂v/∂x − ∂u/∂y)
+//! Π = ½ ∫ εᵀ (t D) ε dA + ½ γ t ∫ (ω(u) − θ)² dA,   γ = G by default
+//! ```
+//!
+//! `Nᵢ` are bilinear and `Mₖ` the hierarchical serendipity mid-side functions
+//! (`M₅ = ½(1 − ξ²)(1 − η)`, …). The incompatible ("extra displacement shapes" of
+//! ANSYS Shell63; Wilson, Taylor, Doherty & Ghaboussi 1973) modes use the Jacobian
+//! at the centre, scaled by `det J₀ / det J` (Taylor, Beresford & Wilson, IJNME 10
+//! (1976) 1211–1219, the QM6 correction), so ∫ B_α dA = 0 and the element passes the
+//! patch test; they are condensed statically,
+//! `K = K_dd − K_dα K_αα⁻¹ K_αd`. Full 2 × 2 Gauss integration. A free element has
+//! exactly three zero-energy modes (two translations, one in-plane rotation with
+//! `θ = ω`).
+//!
+//! # Triangle: Allman triangle + Hughes–Brezzi drilling
+//!
+//! Allman, "A compatible triangular element including vertex rotations for plane
+//! elasticity analysis", Comput. Struct. 19 (1984) 1–8, with the same skew-symmetric
+//! penalty term as above (which removes the Allman triangle's spurious equal-rotation
+//! mode):
+//!
+//! ```text
+//! u = Σᵢ Lᵢ uᵢ + Σₖ 4 Lᵢ Lⱼ (θⱼ − θᵢ)/8 · (yⱼ − yᵢ),   v likewise with (xᵢ − xⱼ)
+//! θ = Σᵢ Lᵢ θᵢ
+//! ```
+//!
+//! Strains are linear, so the 3-point rule integrates the stiffness exactly.
+
+use nalgebra::{Matrix3, SMatrix, SVector};
+
+use super::quadrature::{GAUSS3, Jacobian, TRI3, bilinear, quad_jacobian, tri_gradients};
+
+/// Membrane B matrices at one point of a quadrilateral.
+pub(crate) struct QuadMembranePoint {
+    /// Strain (εx, εy, γxy) from the nodal DOFs.
+    pub b: SMatrix<f64, 3, 12>,
+    /// `ω(u) − θ` from the nodal DOFs.
+    pub bw: SMatrix<f64, 1, 12>,
+    /// Strain from the incompatible modes (Taylor-corrected).
+    pub g: SMatrix<f64, 3, 4>,
+    /// `ω` from the incompatible modes.
+    pub gw: SMatrix<f64, 1, 4>,
+    /// det J at the point.
+    pub det: f64,
+}
+
+/// Mid-side hierarchical functions `M₅..M₈` and their (ξ, η) derivatives.
+fn midside(xi: f64, eta: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
+    let m = [
+        0.5 * (1.0 - xi * xi) * (1.0 - eta),
+        0.5 * (1.0 + xi) * (1.0 - eta * eta),
+        0.5 * (1.0 - xi * xi) * (1.0 + eta),
+        0.5 * (1.0 - xi) * (1.0 - eta * eta),
+    ];
+    let dxi = [
+        -xi * (1.0 - eta),
+        0.5 * (1.0 - eta * eta),
+        -xi * (1.0 + eta),
+        -0.5 * (1.0 - eta * eta),
+    ];
+    let deta = [
+        -0.5 * (1.0 - xi * xi),
+        -(1.0 + xi) * eta,
+        0.5 * (1.0 - xi * xi),
+        -(1.0 - xi) * eta,
+    ];
+    (m, dxi, deta)
+}
+
+/// Allman coefficients `c_k = ((yⱼ − yᵢ)/8, (xᵢ − xⱼ)/8)` of edge k (nodes k → k+1).
+fn allman_coefficients<const N: usize>(xy: &[[f64; 2]; N]) -> [[f64; 2]; N] {
+    let mut c = [[0.0; 2]; N];
+    for k in 0..N {
+        let i = k;
+        let j = (k + 1) % N;
+        c[k] = [
+            (xy[j][1] - xy[i][1]) / 8.0,
+            (xy[i][0] - xy[j][0]) / 8.0,
+        ];
+    }
+    c
+}
+
+/// Fills B for given bilinear/linear shape gradients `dn` (per node, physical x/y),
+/// values `n`, mid-side gradients `dm` and Allman coefficients `c`.
+fn fill_compatible<const N: usize, const D: usize>(
+    n: &[f64; N],
+    dn: &[[f64; 2]; N],
+    dm: &[[f64; 2]; N],
+    c: &[[f64; 2]; N],
+) -> (SMatrix<f64, 3, D>, SMatrix<f64, 1, D>) {
+    let mut b = SMatrix::<f64, 3, D>::zeros();
+    let mut bw = SMatrix::<f64, 1, D>::zeros();
+    for i in 0..N {
+        let (u, v, r) = (3 * i, 3 * i + 1, 3 * i + 2);
+        b[(0, u)] = dn[i][0];
+        b[(1, v)] = dn[i][1];
+        b[(2, u)] = dn[i][1];
+        b[(2, v)] = dn[i][0];
+        bw[(0, u)] = -0.5 * dn[i][1];
+        bw[(0, v)] = 0.5 * dn[i][0];
+        bw[(0, r)] = -n[i];
+    }
+    // Allman terms: edge k from i = k to j = k+1 contributes Mₖ (θⱼ − θᵢ) cₖ.
+    for k in 0..N {
+        let i = k;
+        let j = (k + 1) % N;
+        for (node, s) in [(j, 1.0), (i, -1.0)] {
+            let r = 3 * node + 2;
+            // u-part s·Mₖ·c_kx, v-part s·Mₖ·c_ky
+            let ux = s * dm[k][0] * c[k][0];
+            let uy = s * dm[k][1] * c[k][0];
+            let vx = s * dm[k][0] * c[k][1];
+            let vy = s * dm[k][1] * c[k][1];
+            b[(0, r)] += ux;
+            b[(1, r)] += vy;
+            b[(2, r)] += uy + vx;
+            bw[(0, r)] += 0.5 * (vx - uy);
+        }
+    }
+    (b, bw)
+}
+
+/// Membrane strain operators of the quadrilateral at (ξ, η).
+pub(crate) fn quad_point(xy: &[[f64; 2]; 4], xi: f64, eta: f64) -> QuadMembranePoint {
+    let (n, dnxi, dneta) = bilinear(xi, eta);
+    let jac = quad_jacobian(xy, &dnxi, &dneta);
+    let (_, d0xi, d0eta) = bilinear(0.0, 0.0);
+    let jac0: Jacobian = quad_jacobian(xy, &d0xi, &d0eta);
+    let (_, dmxi, dmeta) = midside(xi, eta);
+    let mut dn = [[0.0; 2]; 4];
+    let mut dm = [[0.0; 2]; 4];
+    for i in 0..4 {
+        let (a, b) = jac.physical(dnxi[i], dneta[i]);
+        dn[i] = [a, b];
+        let (a, b) = jac.physical(dmxi[i], dmeta[i]);
+        dm[i] = [a, b];
+    }
+    let c = allman_coefficients(xy);
+    let (b, bw) = fill_compatible::<4, 12>(&n, &dn, &dm, &c);
+    // Incompatible modes P₁ = 1 − ξ², P₂ = 1 − η² with J₀ and the factor det J₀ / det J.
+    let scale = jac0.det / jac.det;
+    let (p1x, p1y) = jac0.physical(-2.0 * xi, 0.0);
+    let (p2x, p2y) = jac0.physical(0.0, -2.0 * eta);
+    let (p1x, p1y, p2x, p2y) = (p1x * scale, p1y * scale, p2x * scale, p2y * scale);
+    let mut g = SMatrix::<f64, 3, 4>::zeros();
+    g[(0, 0)] = p1x;
+    g[(0, 1)] = p2x;
+    g[(1, 2)] = p1y;
+    g[(1, 3)] = p2y;
+    g[(2, 0)] = p1y;
+    g[(2, 1)] = p2y;
+    g[(2, 2)] = p1x;
+    g[(2, 3)] = p2x;
+    let gw = SMatrix::<f64, 1, 4>::new(-0.5 * p1y, -0.5 * p2y, 0.5 * p1x, 0.5 * p2x);
+    QuadMembranePoint {
+        b,
+        bw,
+        g,
+        gw,
+        det: jac.det,
+    }
+}
+
+/// Condensed quadrilateral membrane stiffness (12 × 12, per node `u, v, θz`) and the
+/// recovery matrix `R` with `α = R d` for the incompatible modes.
+pub(crate) fn quad_stiffness(
+    xy: &[[f64; 2]; 4],
+    dm: &Matrix3<f64>,
+    gamma_t: f64,
+) -> (SMatrix<f64, 12, 12>, SMatrix<f64, 4, 12>) {
+    let mut kdd = SMatrix::<f64, 12, 12>::zeros();
+    let mut kda = SMatrix::<f64, 12, 4>::zeros();
+    let mut kaa = SMatrix::<f64, 4, 4>::zeros();
+    for &(xi, wx) in &GAUSS3 {
+        for &(eta, we) in &GAUSS3 {
+            let p = quad_point(xy, xi, eta);
+            let w = wx * we * p.det;
+            kdd += (p.b.transpose() * dm * p.b + p.bw.transpose() * p.bw * gamma_t) * w;
+            kda += (p.b.transpose() * dm * p.g + p.bw.transpose() * p.gw * gamma_t) * w;
+            kaa += (p.g.transpose() * dm * p.g + p.gw.transpose() * p.gw * gamma_t) * w;
+        }
+    }
+    // K_αα is SPD for any valid (convex) geometry; fall back to a pseudo-inverse-free
+    // zero recovery if it is not (cannot happen after the geometry checks).
+    let kaa_inv = kaa
+        .cholesky()
+        .map(|c| c.inverse())
+        .unwrap_or_else(SMatrix::<f64, 4, 4>::zeros);
+    let recovery = -(kaa_inv * kda.transpose());
+    let k = kdd + kda * recovery;
+    let k = (k + k.transpose()) * 0.5;
+    (k, recovery)
+}
+
+/// Membrane strain `(εx, εy, γxy)` and `ω − θ` of the quadrilateral at (ξ, η) for local
+/// membrane DOFs `d` (incompatible modes recovered with `recovery`).
+pub(crate) fn quad_strain(
+    xy: &[[f64; 2]; 4],
+    recovery: &SMatrix<f64, 4, 12>,
+    d: &SVector<f64, 12>,
+    xi: f64,
+    eta: f64,
+) -> SVector<f64, 3> {
+    let p = quad_point(xy, xi, eta);
+    let alpha = recovery * d;
+    p.b * d + p.g * alpha
+}
+
+/// Membrane strain operators of the Allman triangle at area coordinates `l`.
+pub(crate) fn tri_point(
+    xy: &[[f64; 2]; 3],
+    l: &[f64; 3],
+) -> (SMatrix<f64, 3, 9>, SMatrix<f64, 1, 9>) {
+    let (g, _) = tri_gradients(xy);
+    let mut dm = [[0.0; 2]; 3];
+    for k in 0..3 {
+        let i = k;
+        let j = (k + 1) % 3;
+        for a in 0..2 {
+            dm[k][a] = 4.0 * (l[j] * g[i][a] + l[i] * g[j][a]);
+        }
+    }
+    let c = allman_coefficients(xy);
+    fill_compatible::<3, 9>(l, &g, &dm, &c)
+}
+
+/// Allman + Hughes–Brezzi triangle membrane stiffness (9 × 9, per node `u, v, θz`).
+pub(crate) fn tri_stiffness(
+    xy: &[[f64; 2]; 3],
+    dm: &Matrix3<f64>,
+    gamma_t: f64,
+) -> SMatrix<f64, 9, 9> {
+    let (_, area) = tri_gradients(xy);
+    let mut k = SMatrix::<f64, 9, 9>::zeros();
+    for (l, w) in &TRI3 {
+        let (b, bw) = tri_point(xy, l);
+        k += (b.transpose() * dm * b + bw.transpose() * bw * gamma_t) * (w * area);
+    }
+    (k + k.transpose()) * 0.5
+}
