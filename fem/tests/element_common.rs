@@ -51,7 +51,12 @@ pub fn scaled_eigenvalues(k: &DMatrix<f64>) -> Vec<f64> {
 pub fn zero_count(ev: &[f64], rel_tol: f64) -> (usize, f64) {
     let max = ev.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     let n = ev.iter().filter(|v| v.abs() < rel_tol * max).count();
-    let gap = ev.iter().find(|v| v.abs() >= rel_tol * max).copied().unwrap_or(0.0) / max;
+    let gap = ev
+        .iter()
+        .find(|v| v.abs() >= rel_tol * max)
+        .copied()
+        .unwrap_or(0.0)
+        / max;
     (n, gap)
 }
 

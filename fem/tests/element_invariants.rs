@@ -2,7 +2,9 @@
 //! exact mass, frame, warping and input errors.
 
 use crate::element_common::{place, rigid_modes, scaled_eigenvalues, steel, tilt, zero_count};
-use fem::element::{ElementError, MassKind, ShellOptions, ShellQuad, ShellTriangle};
+use fem::element::{ElementError, MassKind, QuadBending, ShellOptions, ShellQuad, ShellTriangle};
+
+const BENDINGS: [QuadBending; 2] = [QuadBending::Dkq, QuadBending::DktPairAverage];
 use nalgebra::{DMatrix, Point3, SMatrix};
 
 /// A distorted quadrilateral in the plane, then tilted; `h` is its warping height.
@@ -18,7 +20,11 @@ fn quad_nodes(h: f64) -> [Point3<f64>; 4] {
 
 fn tri_nodes() -> [Point3<f64>; 3] {
     let r = tilt();
-    [place(&r, 0.0, 0.0, 0.0), place(&r, 0.05, 0.01, 0.0), place(&r, 0.012, 0.043, 0.0)]
+    [
+        place(&r, 0.0, 0.0, 0.0),
+        place(&r, 0.05, 0.01, 0.0),
+        place(&r, 0.012, 0.043, 0.0),
+    ]
 }
 
 fn dense<const D: usize>(m: &SMatrix<f64, D, D>) -> DMatrix<f64> {
@@ -26,7 +32,13 @@ fn dense<const D: usize>(m: &SMatrix<f64, D, D>) -> DMatrix<f64> {
 }
 
 fn assert_rigid_zero<const D: usize>(k: &SMatrix<f64, D, D>, nodes: &[Point3<f64>]) {
-    let c = Point3::from(nodes.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / nodes.len() as f64);
+    let c = Point3::from(
+        nodes
+            .iter()
+            .map(|p| p.coords)
+            .sum::<nalgebra::Vector3<f64>>()
+            / nodes.len() as f64,
+    );
     let c = c + nalgebra::Vector3::new(0.11, -0.05, 0.07); // axis off the element
     for (m, r) in rigid_modes(nodes, &c).into_iter().enumerate() {
         let r = SMatrix::<f64, D, 1>::from_column_slice(&r);
@@ -45,9 +57,15 @@ fn assert_symmetric<const D: usize>(a: &SMatrix<f64, D, D>, what: &str) {
 fn quad_rigid_body_motions_give_zero_force() {
     for &h in &[0.0, 0.002] {
         for &t in &[0.7e-3, 5e-3] {
-            let nodes = quad_nodes(h);
-            let q = ShellQuad::new(nodes, steel(t)).unwrap();
-            assert_rigid_zero(&q.stiffness(), &nodes);
+            for quad_bending in BENDINGS {
+                let nodes = quad_nodes(h);
+                let opts = ShellOptions {
+                    quad_bending,
+                    ..Default::default()
+                };
+                let q = ShellQuad::with_options(nodes, steel(t), opts).unwrap();
+                assert_rigid_zero(&q.stiffness(), &nodes);
+            }
         }
     }
 }
@@ -66,12 +84,22 @@ fn quad_has_exactly_six_zero_eigenvalues() {
     // flat, mildly and strongly warped; thin and thick; two drilling penalties
     for &h in &[0.0, 0.001, 0.006] {
         for &t in &[0.7e-3, 5e-3] {
-            for &gamma in &[1.0, 1e-3] {
-                let opts = ShellOptions { drilling_penalty: gamma, ..Default::default() };
+            for (&gamma, quad_bending) in [1.0, 1e-3].iter().flat_map(|g| BENDINGS.map(|b| (g, b)))
+            {
+                let opts = ShellOptions {
+                    drilling_penalty: gamma,
+                    quad_bending,
+                    ..Default::default()
+                };
                 let q = ShellQuad::with_options(quad_nodes(h), steel(t), opts).unwrap();
                 let ev = scaled_eigenvalues(&dense(&q.stiffness()));
                 let (n, gap) = zero_count(&ev, 1e-9);
-                assert_eq!(n, 6, "h={h} t={t} gamma={gamma}: eigenvalues {:?}", &ev[..8]);
+                assert_eq!(
+                    n,
+                    6,
+                    "h={h} t={t} gamma={gamma}: eigenvalues {:?}",
+                    &ev[..8]
+                );
                 assert!(gap > 1e-7, "h={h} t={t} gamma={gamma}: gap {gap:e}");
                 assert!(ev[0] > -1e-10, "negative eigenvalue {}", ev[0]);
             }
@@ -86,11 +114,17 @@ fn rectangle_and_parallelogram_have_six_zero_eigenvalues() {
         [p(0.0, 0.0), p(2.0, 0.0), p(2.0, 1.0), p(0.0, 1.0)],
         [p(0.0, 0.0), p(1.0, 0.0), p(1.5, 0.8), p(0.5, 0.8)],
     ] {
-        let q = ShellQuad::new(nodes, steel(0.05)).unwrap();
-        let ev = scaled_eigenvalues(&dense(&q.stiffness()));
-        let (n, gap) = zero_count(&ev, 1e-9);
-        assert_eq!(n, 6, "eigenvalues {:?}", &ev[..8]);
-        assert!(gap > 1e-6);
+        for quad_bending in BENDINGS {
+            let opts = ShellOptions {
+                quad_bending,
+                ..Default::default()
+            };
+            let q = ShellQuad::with_options(nodes, steel(0.05), opts).unwrap();
+            let ev = scaled_eigenvalues(&dense(&q.stiffness()));
+            let (n, gap) = zero_count(&ev, 1e-9);
+            assert_eq!(n, 6, "eigenvalues {:?}", &ev[..8]);
+            assert!(gap > 1e-6);
+        }
     }
 }
 
@@ -121,7 +155,10 @@ fn check_mass<const D: usize>(m: &SMatrix<f64, D, D>, nodes: &[Point3<f64>], exp
     for (k, r) in modes.iter().take(3).enumerate() {
         let r = SMatrix::<f64, D, 1>::from_column_slice(r);
         let mass = (r.transpose() * m * r)[0];
-        assert!(((mass - expect) / expect).abs() < 1e-13, "direction {k}: {mass} vs {expect}");
+        assert!(
+            ((mass - expect) / expect).abs() < 1e-13,
+            "direction {k}: {mass} vs {expect}"
+        );
         // no coupling between translations
         for (l, s) in modes.iter().take(3).enumerate() {
             if l != k {
@@ -166,7 +203,12 @@ fn rotary_inertia_of_rigid_rotation_about_in_plane_axis() {
     // a × b: kinetic energy 2T/ω² = ρ t a b (b²/12) + ρ (t³/12) a b (exact fields).
     let (a, b, t, rho) = (0.3, 0.2, 0.01, 7800.0);
     let p = |x: f64, y: f64| Point3::new(x, y, 0.0);
-    let nodes = [p(-a / 2.0, -b / 2.0), p(a / 2.0, -b / 2.0), p(a / 2.0, b / 2.0), p(-a / 2.0, b / 2.0)];
+    let nodes = [
+        p(-a / 2.0, -b / 2.0),
+        p(a / 2.0, -b / 2.0),
+        p(a / 2.0, b / 2.0),
+        p(-a / 2.0, b / 2.0),
+    ];
     let q = ShellQuad::new(nodes, steel(t)).unwrap();
     let r = SMatrix::<f64, 24, 1>::from_column_slice(&rigid_modes(&nodes, &Point3::origin())[3]);
     let i = (r.transpose() * q.mass(MassKind::Consistent) * r)[0];
@@ -242,11 +284,17 @@ fn bad_input_is_rejected_with_clear_errors() {
     ));
     let mut bad = steel(1e-3);
     bad.material.poisson_ratio = 0.5;
-    assert!(matches!(ShellQuad::new(sq, bad), Err(ElementError::InvalidMaterial { .. })));
+    assert!(matches!(
+        ShellQuad::new(sq, bad),
+        Err(ElementError::InvalidMaterial { .. })
+    ));
     // re-entrant (arrowhead) quad: corner 3 is pushed inside
     let arrow = [p(0.0, 0.0), p(1.0, 0.0), p(0.3, 0.3), p(0.0, 1.0)];
     let err = ShellQuad::new(arrow, steel(1e-3)).unwrap_err();
-    assert!(matches!(err, ElementError::NonConvexQuad { corner: 3, .. }), "{err}");
+    assert!(
+        matches!(err, ElementError::NonConvexQuad { corner: 3, .. }),
+        "{err}"
+    );
     assert!(err.to_string().contains("corner 3"));
     // collapsed side (two coincident nodes)
     let collapsed = [p(0.0, 0.0), p(1.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)];
@@ -264,7 +312,10 @@ fn bad_input_is_rejected_with_clear_errors() {
     ));
     let nan = [p(0.0, 0.0), p(f64::NAN, 0.0), p(1.0, 1.0), p(0.0, 1.0)];
     assert!(ShellQuad::new(nan, steel(1e-3)).is_err());
-    let opts = ShellOptions { drilling_penalty: 0.0, ..Default::default() };
+    let opts = ShellOptions {
+        drilling_penalty: 0.0,
+        ..Default::default()
+    };
     assert!(matches!(
         ShellQuad::with_options(sq, steel(1e-3), opts),
         Err(ElementError::InvalidOption { .. })

@@ -8,7 +8,7 @@
 //! curvature, θ = ∇w) must be reproduced exactly, with exact constant N and M.
 
 use crate::element_common::{place, steel, tilt};
-use fem::element::{ShellQuad, ShellStress, ShellTriangle};
+use fem::element::{QuadBending, ShellOptions, ShellQuad, ShellStress, ShellTriangle};
 use nalgebra::{DMatrix, DVector, Matrix3, Point3, Rotation3, Vector3};
 
 const XY: [[f64; 2]; 8] = [
@@ -21,7 +21,13 @@ const XY: [[f64; 2]; 8] = [
     [0.16, 0.08],
     [0.08, 0.08],
 ];
-const QUADS: [[usize; 4]; 5] = [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7], [4, 5, 6, 7]];
+const QUADS: [[usize; 4]; 5] = [
+    [0, 1, 5, 4],
+    [1, 2, 6, 5],
+    [2, 3, 7, 6],
+    [3, 0, 4, 7],
+    [4, 5, 6, 7],
+];
 const T: f64 = 0.001;
 
 fn triangles() -> Vec<[usize; 3]> {
@@ -53,7 +59,11 @@ fn solve_patch(k: &DMatrix<f64>, exact: &[f64]) -> Vec<f64> {
     let s: Vec<f64> = free.iter().map(|&i| 1.0 / k[(i, i)].sqrt()).collect();
     let kff = DMatrix::from_fn(24, 24, |i, j| k[(free[i], free[j])] * s[i] * s[j]);
     let rhs = DVector::from_fn(24, |i, _| {
-        -s[i] * fixed.iter().map(|&j| k[(free[i], j)] * exact[j]).sum::<f64>()
+        -s[i]
+            * fixed
+                .iter()
+                .map(|&j| k[(free[i], j)] * exact[j])
+                .sum::<f64>()
     });
     let y = kff.lu().solve(&rhs).expect("patch stiffness is singular");
     let x = DVector::from_fn(24, |i, _| s[i] * y[i]);
@@ -81,7 +91,10 @@ fn assemble<const D: usize>(mats: &[(Vec<usize>, nalgebra::SMatrix<f64, D, D>)])
 }
 
 fn element_dofs(u: &[f64], nodes: &[usize]) -> Vec<f64> {
-    nodes.iter().flat_map(|&n| u[6 * n..6 * n + 6].to_vec()).collect()
+    nodes
+        .iter()
+        .flat_map(|&n| u[6 * n..6 * n + 6].to_vec())
+        .collect()
 }
 
 /// Expresses a plane-coordinate symmetric tensor (xx, yy, xy) in an element's frame.
@@ -97,12 +110,17 @@ fn in_frame(r: &Rotation3<f64>, e1: Vector3<f64>, e2: Vector3<f64>, t: [f64; 3])
 fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
     let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert!((x - y).abs() <= tol * scale, "{what}[{i}]: {x} vs {y} (scale {scale})");
+        assert!(
+            (x - y).abs() <= tol * scale,
+            "{what}[{i}]: {x} vs {y} (scale {scale})"
+        );
     }
 }
 
 fn nodes_of(r: &Rotation3<f64>, ids: &[usize]) -> Vec<Point3<f64>> {
-    ids.iter().map(|&i| place(r, XY[i][0], XY[i][1], 0.0)).collect()
+    ids.iter()
+        .map(|&i| place(r, XY[i][0], XY[i][1], 0.0))
+        .collect()
 }
 
 struct Case {
@@ -151,11 +169,24 @@ fn bending_case() -> Case {
     }
 }
 
-fn check_stress(s: &ShellStress, r: &Rotation3<f64>, e1: Vector3<f64>, e2: Vector3<f64>, case: &Case) {
+fn check_stress(
+    s: &ShellStress,
+    r: &Rotation3<f64>,
+    e1: Vector3<f64>,
+    e2: Vector3<f64>,
+    case: &Case,
+) {
     let n = in_frame(r, e1, e2, case.n);
     let m = in_frame(r, e1, e2, case.m);
     let expect = ShellStress::from_resultants(n, m, T);
-    let got = [s.top.sx, s.top.sy, s.top.txy, s.bottom.sx, s.bottom.sy, s.bottom.txy];
+    let got = [
+        s.top.sx,
+        s.top.sy,
+        s.top.txy,
+        s.bottom.sx,
+        s.bottom.sy,
+        s.bottom.txy,
+    ];
     let want = [
         expect.top.sx,
         expect.top.sy,
@@ -170,17 +201,33 @@ fn check_stress(s: &ShellStress, r: &Rotation3<f64>, e1: Vector3<f64>, e2: Vecto
 }
 
 fn run_quad_patch(case: &Case) {
+    for quad_bending in [QuadBending::Dkq, QuadBending::DktPairAverage] {
+        run_quad_patch_with(
+            case,
+            ShellOptions {
+                quad_bending,
+                ..Default::default()
+            },
+        );
+    }
+}
+
+fn run_quad_patch_with(case: &Case, opts: ShellOptions) {
     let r = tilt();
     let exact = global_field(&r, &case.field);
     let elems: Vec<ShellQuad> = QUADS
         .iter()
         .map(|q| {
             let p = nodes_of(&r, q);
-            ShellQuad::new([p[0], p[1], p[2], p[3]], steel(T)).unwrap()
+            ShellQuad::with_options([p[0], p[1], p[2], p[3]], steel(T), opts).unwrap()
         })
         .collect();
     let k = assemble(
-        &QUADS.iter().zip(&elems).map(|(q, e)| (q.to_vec(), e.stiffness())).collect::<Vec<_>>(),
+        &QUADS
+            .iter()
+            .zip(&elems)
+            .map(|(q, e)| (q.to_vec(), e.stiffness()))
+            .collect::<Vec<_>>(),
     );
     let u = solve_patch(&k, &exact);
     assert_close(&u, &exact, 1e-9, "quad patch displacement");
@@ -205,7 +252,11 @@ fn run_tri_patch(case: &Case) {
         })
         .collect();
     let k = assemble(
-        &tris.iter().zip(&elems).map(|(t, e)| (t.to_vec(), e.stiffness())).collect::<Vec<_>>(),
+        &tris
+            .iter()
+            .zip(&elems)
+            .map(|(t, e)| (t.to_vec(), e.stiffness()))
+            .collect::<Vec<_>>(),
     );
     let u = solve_patch(&k, &exact);
     assert_close(&u, &exact, 1e-9, "triangle patch displacement");

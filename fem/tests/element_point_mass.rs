@@ -19,8 +19,12 @@ fn diagonal_point_mass_matrix() {
 #[test]
 fn inertia_in_a_rotated_frame_keeps_invariants() {
     let r = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
-    let p = PointMass::in_frame(1.0, Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 3.0)), &r)
-        .unwrap();
+    let p = PointMass::in_frame(
+        1.0,
+        Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 3.0)),
+        &r,
+    )
+    .unwrap();
     // a quarter turn about z swaps the x and y moments
     assert!((p.inertia[(0, 0)] - 2.0).abs() < 1e-15);
     assert!((p.inertia[(1, 1)] - 1.0).abs() < 1e-15);

@@ -1,1 +1,401 @@
-//! placeholder
+//! Plate vibration benchmarks with published answers, on uniform meshes assembled
+//! densely in the test (the sparse assembly and the Lanczos solver live elsewhere).
+//!
+//! - NAFEMS FV16 (`shared/verification/nafems_fv16_cantilever_plate.toml`): 10 m × 10 m ×
+//!   0.05 m plate, E = 200 GPa, ν = 0.3, ρ = 8000 kg/m³, edge x = 0 clamped.
+//!   Reference frequencies (Hz): 0.421, 1.029, 2.582, 3.306, 3.753, 6.555.
+//! - Simply supported square plate (`simply_supported_plate.toml`), same plate, Navier
+//!   closed form `f_mn = (π/2) ((m/a)² + (n/b)²) √(D / (ρ t))`.
+//!
+//! The generalized problem `K φ = λ M φ` is reduced to the standard form with the
+//! Cholesky factor of M, `L⁻¹ K L⁻ᵀ y = λ y`, and solved by faer's dense
+//! self-adjoint eigenvalue routine.
+
+use faer::{Mat, Par, Side};
+use fem::element::{
+    MassKind, Material, QuadBending, ShellOptions, ShellQuad, ShellSection, ShellTriangle,
+};
+use nalgebra::Point3;
+
+const A: f64 = 10.0;
+const T: f64 = 0.05;
+
+fn section() -> ShellSection {
+    ShellSection::new(
+        T,
+        Material {
+            youngs_modulus: 200e9,
+            poisson_ratio: 0.3,
+            density: 8000.0,
+        },
+    )
+}
+
+/// NAFEMS FV16 published frequencies (Hz).
+const FV16: [f64; 6] = [0.421, 1.029, 2.582, 3.306, 3.753, 6.555];
+
+/// Navier frequencies of the simply supported square plate, first six (Hz).
+fn navier() -> [f64; 6] {
+    let m = section().material;
+    let d = m.youngs_modulus * T.powi(3) / (12.0 * (1.0 - m.poisson_ratio.powi(2)));
+    let c = std::f64::consts::PI / 2.0 * (d / (m.density * T)).sqrt() / (A * A);
+    let mut f: Vec<f64> = (1..=4)
+        .flat_map(|i| (1..=4).map(move |j| c * ((i * i + j * j) as f64)))
+        .collect();
+    f.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    [f[0], f[1], f[2], f[3], f[4], f[5]]
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Mesh {
+    Quads(QuadBending),
+    /// Each quad split in two, the diagonal alternating in a checkerboard.
+    Triangles,
+    /// Both diagonal splits of every quad, each triangle at half weight (the
+    /// definition of `QuadBending::DktPairAverage`, assembled from triangles).
+    Overlapped,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Support {
+    /// FV16: edge x = 0 clamped.
+    CantileverX0,
+    /// w = 0 (and in-plane u = v = 0) on all edges.
+    SimplySupported,
+}
+
+/// Lowest six frequencies (Hz) on an `n × n` mesh. `all_dofs = false` keeps only the
+/// bending DOFs (uz, rx, ry) of this flat plate in the x–y plane, whose membrane and
+/// bending parts decouple exactly (checked by `membrane_and_bending_decouple_on_a_flat_plate`).
+fn frequencies(n: usize, mesh: Mesh, support: Support, mass: MassKind, all_dofs: bool) -> Vec<f64> {
+    let h = A / n as f64;
+    let nn = n + 1;
+    let id = |i: usize, j: usize| j * nn + i;
+    let pos = |k: usize| Point3::new((k % nn) as f64 * h, (k / nn) as f64 * h, 0.0);
+    let comps: Vec<usize> = if all_dofs {
+        (0..6).collect()
+    } else {
+        vec![2, 3, 4]
+    };
+    let fixed = |k: usize, c: usize| -> bool {
+        let (i, j) = (k % nn, k / nn);
+        match support {
+            Support::CantileverX0 => i == 0,
+            Support::SimplySupported => (i == 0 || j == 0 || i == n || j == n) && c < 3,
+        }
+    };
+    // global (node, component) -> equation number or None
+    let mut eq = vec![None; 6 * nn * nn];
+    let mut neq = 0;
+    for k in 0..nn * nn {
+        for &c in &comps {
+            if !fixed(k, c) {
+                eq[6 * k + c] = Some(neq);
+                neq += 1;
+            }
+        }
+    }
+    let mut kg = vec![0.0; neq * neq];
+    let mut mg = vec![0.0; neq * neq];
+    let mut scatter =
+        |nodes: &[usize], ke: &dyn Fn(usize, usize) -> f64, me: &dyn Fn(usize, usize) -> f64| {
+            for (a, &na) in nodes.iter().enumerate() {
+                for ca in 0..6 {
+                    let Some(p) = eq[6 * na + ca] else { continue };
+                    for (b, &nb) in nodes.iter().enumerate() {
+                        for cb in 0..6 {
+                            let Some(q) = eq[6 * nb + cb] else { continue };
+                            kg[q * neq + p] += ke(6 * a + ca, 6 * b + cb);
+                            mg[q * neq + p] += me(6 * a + ca, 6 * b + cb);
+                        }
+                    }
+                }
+            }
+        };
+    let sec = section();
+    for j in 0..n {
+        for i in 0..n {
+            let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+            match mesh {
+                Mesh::Quads(bending) => {
+                    let opts = ShellOptions {
+                        quad_bending: bending,
+                        ..Default::default()
+                    };
+                    let e = ShellQuad::with_options(q.map(pos), sec, opts).unwrap();
+                    let (ke, me) = (e.stiffness(), e.mass(mass));
+                    scatter(&q, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
+                }
+                Mesh::Overlapped => {
+                    for t in [
+                        [q[0], q[1], q[2]],
+                        [q[0], q[2], q[3]],
+                        [q[0], q[1], q[3]],
+                        [q[1], q[2], q[3]],
+                    ] {
+                        let e = ShellTriangle::new(t.map(pos), sec).unwrap();
+                        let (ke, me) = (e.stiffness() * 0.5, e.mass(mass) * 0.5);
+                        scatter(&t, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
+                    }
+                }
+                Mesh::Triangles => {
+                    let tris = if (i + j) % 2 == 0 {
+                        [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+                    } else {
+                        [[q[0], q[1], q[3]], [q[1], q[2], q[3]]]
+                    };
+                    for t in tris {
+                        let e = ShellTriangle::new(t.map(pos), sec).unwrap();
+                        let (ke, me) = (e.stiffness(), e.mass(mass));
+                        scatter(&t, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
+                    }
+                }
+            }
+        }
+    }
+    generalized_lowest(&kg, &mg, neq, 6)
+}
+
+/// Lowest `count` frequencies (Hz) of `K φ = ω² M φ` (dense, column-major).
+fn generalized_lowest(k: &[f64], m: &[f64], n: usize, count: usize) -> Vec<f64> {
+    let km = faer::MatRef::from_column_major_slice(k, n, n).to_owned();
+    let mm = faer::MatRef::from_column_major_slice(m, n, n).to_owned();
+    let llt = mm
+        .llt(Side::Lower)
+        .expect("mass matrix is not positive definite");
+    let l = llt.L();
+    // X = L⁻¹ K, then A = L⁻¹ Xᵀ = L⁻¹ K L⁻ᵀ
+    let mut x: Mat<f64> = km;
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), Par::Seq);
+    let mut a: Mat<f64> = x.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, a.as_mut(), Par::Seq);
+    let a = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
+    let ev = a
+        .self_adjoint_eigenvalues(Side::Lower)
+        .expect("eigenvalues");
+    ev.iter()
+        .take(count)
+        .map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect()
+}
+
+fn errors(f: &[f64], reference: &[f64; 6]) -> Vec<f64> {
+    f.iter().zip(reference).map(|(a, r)| (a - r) / r).collect()
+}
+
+fn report(name: &str, n: usize, f: &[f64], reference: &[f64; 6]) {
+    eprintln!("{name} {n}x{n}:");
+    for (i, (a, r)) in f.iter().zip(reference).enumerate() {
+        eprintln!(
+            "  mode {}  ref {r:.4}  ours {a:.5}  err {:+.3} %",
+            i + 1,
+            100.0 * (a - r) / r
+        );
+    }
+}
+
+fn max_abs(e: &[f64]) -> f64 {
+    e.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+const DKQ: Mesh = Mesh::Quads(QuadBending::Dkq);
+const PAIR: Mesh = Mesh::Quads(QuadBending::DktPairAverage);
+
+fn label(mesh: Mesh) -> &'static str {
+    match mesh {
+        Mesh::Quads(QuadBending::Dkq) => "DKQ quads",
+        Mesh::Quads(_) => "DKT-pair quads",
+        Mesh::Triangles => "DKT triangles",
+        Mesh::Overlapped => "overlapped DKT",
+    }
+}
+
+#[test]
+fn membrane_and_bending_decouple_on_a_flat_plate() {
+    // the 16 × 16 problem with all six DOFs gives the same frequencies as the
+    // bending-only reduction (membrane and drilling modes lie far above)
+    for support in [Support::CantileverX0, Support::SimplySupported] {
+        let full = frequencies(16, PAIR, support, MassKind::Consistent, true);
+        let bend = frequencies(16, PAIR, support, MassKind::Consistent, false);
+        for (a, b) in full.iter().zip(&bend) {
+            assert!(((a - b) / b).abs() < 1e-7, "{a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn pair_average_quad_equals_overlapped_triangles() {
+    let a = frequencies(8, PAIR, Support::SimplySupported, MassKind::Lumped, false);
+    let b = frequencies(
+        8,
+        Mesh::Overlapped,
+        Support::SimplySupported,
+        MassKind::Lumped,
+        false,
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert!(((x - y) / y).abs() < 1e-10, "{x} vs {y}");
+    }
+}
+
+/// The acceptance bar of issue 3: all six modes within 1 % on a uniform 16 × 16 quad
+/// mesh, with all six DOFs per node and the default element.
+#[test]
+fn nafems_fv16_quads_16x16_within_one_percent() {
+    let f = frequencies(16, PAIR, Support::CantileverX0, MassKind::Consistent, true);
+    report("FV16 DKT-pair quads", 16, &f, &FV16);
+    let e = errors(&f, &FV16);
+    assert!(max_abs(&e) < 0.01, "errors {e:?}");
+}
+
+#[test]
+fn simply_supported_quads_16x16_within_one_percent() {
+    let r = navier();
+    let f = frequencies(
+        16,
+        PAIR,
+        Support::SimplySupported,
+        MassKind::Consistent,
+        true,
+    );
+    report("SS DKT-pair quads", 16, &f, &r);
+    let e = errors(&f, &r);
+    assert!(max_abs(&e) < 0.01, "errors {e:?}");
+}
+
+/// Observed order of convergence against the closed form, 8 × 8 → 16 × 16.
+#[test]
+fn simply_supported_converges_at_second_order() {
+    let r = navier();
+    for mesh in [PAIR, DKQ, Mesh::Triangles] {
+        let e8 = errors(
+            &frequencies(
+                8,
+                mesh,
+                Support::SimplySupported,
+                MassKind::Consistent,
+                false,
+            ),
+            &r,
+        );
+        let e16 = errors(
+            &frequencies(
+                16,
+                mesh,
+                Support::SimplySupported,
+                MassKind::Consistent,
+                false,
+            ),
+            &r,
+        );
+        for m in 0..6 {
+            let rate = (e8[m].abs() / e16[m].abs()).log2();
+            eprintln!(
+                "SS {} mode {}: err8 {:+.3} % err16 {:+.3} % rate {rate:.2}",
+                label(mesh),
+                m + 1,
+                100.0 * e8[m],
+                100.0 * e16[m]
+            );
+            assert!(
+                e16[m].abs() < e8[m].abs(),
+                "{} mode {m} does not converge",
+                label(mesh)
+            );
+            assert!(rate > 1.6, "{} mode {m}: observed rate {rate}", label(mesh));
+        }
+    }
+}
+
+/// DKQ, the baseline of the issue, on the same meshes (it misses the 1 % bar on the
+/// (2,2) mode of the simply supported plate at 16 × 16; reported, bounded at 1.5 %).
+#[test]
+fn dkq_quads_16x16() {
+    let r = navier();
+    let f = frequencies(
+        16,
+        DKQ,
+        Support::SimplySupported,
+        MassKind::Consistent,
+        false,
+    );
+    report("SS DKQ quads", 16, &f, &r);
+    assert!(max_abs(&errors(&f, &r)) < 0.015);
+    let f = frequencies(16, DKQ, Support::CantileverX0, MassKind::Consistent, false);
+    report("FV16 DKQ quads", 16, &f, &FV16);
+    assert!(max_abs(&errors(&f, &FV16)) < 0.015);
+}
+
+/// The NAFEMS values sit above the converged thin-plate solution: DKQ, DKT and the
+/// pair average agree with each other at 32 × 32 to 0.1 % and lie 0.5–1 % below the
+/// published values (see the report); here, the three formulations must agree at
+/// 16 × 16 within 1 % and approach each other under refinement.
+#[test]
+fn fv16_formulations_agree() {
+    let a = frequencies(8, PAIR, Support::CantileverX0, MassKind::Consistent, false);
+    let b = frequencies(8, DKQ, Support::CantileverX0, MassKind::Consistent, false);
+    let c = frequencies(16, PAIR, Support::CantileverX0, MassKind::Consistent, false);
+    let d = frequencies(16, DKQ, Support::CantileverX0, MassKind::Consistent, false);
+    for m in 0..6 {
+        let gap8 = ((a[m] - b[m]) / b[m]).abs();
+        let gap16 = ((c[m] - d[m]) / d[m]).abs();
+        eprintln!(
+            "FV16 mode {}: |pair - DKQ| 8x8 {:.3} %, 16x16 {:.3} %",
+            m + 1,
+            100.0 * gap8,
+            100.0 * gap16
+        );
+        assert!(gap16 < 0.01);
+        assert!(gap16 < gap8 + 1e-4);
+    }
+}
+
+#[test]
+fn triangles_16x16() {
+    let r = navier();
+    let f = frequencies(
+        16,
+        Mesh::Triangles,
+        Support::SimplySupported,
+        MassKind::Consistent,
+        false,
+    );
+    report("SS triangles", 16, &f, &r);
+    let fc = frequencies(
+        16,
+        Mesh::Triangles,
+        Support::CantileverX0,
+        MassKind::Consistent,
+        false,
+    );
+    report("FV16 triangles", 16, &fc, &FV16);
+    assert!(max_abs(&errors(&f, &r)) < 0.01);
+    assert!(max_abs(&errors(&fc, &FV16)) < 0.01);
+}
+
+#[test]
+fn lumped_mass_16x16() {
+    let r = navier();
+    let f = frequencies(16, PAIR, Support::SimplySupported, MassKind::Lumped, false);
+    report("SS DKT-pair quads lumped", 16, &f, &r);
+    assert!(max_abs(&errors(&f, &r)) < 0.01);
+    let f = frequencies(16, PAIR, Support::CantileverX0, MassKind::Lumped, false);
+    report("FV16 DKT-pair quads lumped", 16, &f, &FV16);
+    // lumped mass is markedly worse on the cantilever (measured about −2 %)
+    assert!(max_abs(&errors(&f, &FV16)) < 0.03);
+}
+
+#[test]
+#[ignore = "slow (about 1 min in release): 32 x 32 dense eigenproblems; run with --ignored"]
+fn refinement_32x32() {
+    let r = navier();
+    for (name, support, reference) in [
+        ("SS", Support::SimplySupported, &r),
+        ("FV16", Support::CantileverX0, &FV16),
+    ] {
+        for mesh in [PAIR, DKQ, Mesh::Triangles] {
+            let f = frequencies(32, mesh, support, MassKind::Consistent, false);
+            report(&format!("{name} {}", label(mesh)), 32, &f, reference);
+        }
+    }
+}

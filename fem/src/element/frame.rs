@@ -133,9 +133,8 @@ pub(crate) fn quad_geometry(nodes: &[Point3<f64>; 4]) -> Result<QuadGeometry, El
         });
     }
     let e3 = n.normalize();
-    let origin = Point3::from(
-        (nodes[0].coords + nodes[1].coords + nodes[2].coords + nodes[3].coords) / 4.0,
-    );
+    let origin =
+        Point3::from((nodes[0].coords + nodes[1].coords + nodes[2].coords + nodes[3].coords) / 4.0);
     let frame = frame_from(e3, nodes[1] - nodes[0], origin).ok_or_else(|| {
         ElementError::DegenerateGeometry {
             reason: "side 1-2 has zero length or is parallel to the element normal".into(),

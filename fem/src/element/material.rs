@@ -70,9 +70,14 @@ impl Material {
             })
         };
         if !(self.youngs_modulus.is_finite() && self.youngs_modulus > 0.0) {
-            return bad("Young's modulus must be finite and > 0 Pa", self.youngs_modulus);
+            return bad(
+                "Young's modulus must be finite and > 0 Pa",
+                self.youngs_modulus,
+            );
         }
-        if !(self.poisson_ratio.is_finite() && self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5)
+        if !(self.poisson_ratio.is_finite()
+            && self.poisson_ratio > -1.0
+            && self.poisson_ratio < 0.5)
         {
             return bad("Poisson's ratio must lie in (-1, 0.5)", self.poisson_ratio);
         }

@@ -22,9 +22,13 @@
 //! at the centre, scaled by `det J₀ / det J` (Taylor, Beresford & Wilson, IJNME 10
 //! (1976) 1211–1219, the QM6 correction), so ∫ B_α dA = 0 and the element passes the
 //! patch test; they are condensed statically,
-//! `K = K_dd − K_dα K_αα⁻¹ K_αd`. Full 2 × 2 Gauss integration. A free element has
-//! exactly three zero-energy modes (two translations, one in-plane rotation with
-//! `θ = ω`).
+//! `K = K_dd − K_dα K_αα⁻¹ K_αd`. Integration with 3 × 3 Gauss points: the Allman
+//! terms make the strain quadratic, and with 2 × 2 points a θz hourglass
+//! `θ = (1, −1, 1, −1)` combined with a uniform stretch has zero strain at every
+//! Gauss point (a spurious zero-energy mode, found by counting eigenvalues); with
+//! 3 × 3 points a free element has exactly three zero-energy modes (two
+//! translations, one in-plane rotation with `θ = ω`). The constant-strain patch test
+//! is unaffected (the Allman terms vanish for a linear field).
 //!
 //! # Triangle: Allman triangle + Hughes–Brezzi drilling
 //!
@@ -87,10 +91,7 @@ fn allman_coefficients<const N: usize>(xy: &[[f64; 2]; N]) -> [[f64; 2]; N] {
     for k in 0..N {
         let i = k;
         let j = (k + 1) % N;
-        c[k] = [
-            (xy[j][1] - xy[i][1]) / 8.0,
-            (xy[i][0] - xy[j][0]) / 8.0,
-        ];
+        c[k] = [(xy[j][1] - xy[i][1]) / 8.0, (xy[i][0] - xy[j][0]) / 8.0];
     }
     c
 }

@@ -10,7 +10,7 @@
 //! | local frame, warping | diagonals normal, rigid links to the mean plane | `frame` |
 //! | membrane, quad | Allman-type drilling field + Hughes–Brezzi + QM6 incompatible modes (Ibrahimbegovic, Taylor & Wilson 1990) | `membrane` |
 //! | membrane, triangle | Allman (1984) + Hughes–Brezzi | `membrane` |
-//! | bending | DKQ (Batoz & Ben Tahar 1982), DKT (Batoz, Bathe & Ho 1980) | `plate` |
+//! | bending | DKQ (Batoz & Ben Tahar 1982), DKT (Batoz, Bathe & Ho 1980), quad as the mean of its two DKT splits (default) | `plate` |
 //! | mass | consistent (ACM / reduced cubic w, rotary ρt³/12) or lumped | `mass` |
 //! | stresses | N, M, top/bottom σ, von Mises | `stress` |
 //! | point mass | Mass21 | `point_mass` |
@@ -39,6 +39,8 @@
 //! # Ok::<(), fem::element::ElementError>(())
 //! ```
 #![deny(missing_docs)]
+// Index loops mirror the nodal sums of the formulas (Σᵢ over nodes, edges k → k+1).
+#![allow(clippy::needless_range_loop)]
 
 mod frame;
 mod mass;
@@ -56,7 +58,9 @@ pub use material::{Material, ShellSection};
 pub use point_mass::PointMass;
 pub use stress::{ShellStress, SurfaceStress};
 
-use frame::{QuadGeometry, TriGeometry, quad_geometry, rotation_matrix, tri_geometry, warping_links};
+use frame::{
+    QuadGeometry, TriGeometry, quad_geometry, rotation_matrix, tri_geometry, warping_links,
+};
 
 /// 24 × 24 matrix of a quadrilateral (4 nodes × 6 DOFs).
 pub type Matrix24 = SMatrix<f64, 24, 24>;
@@ -124,6 +128,18 @@ pub enum MassKind {
     Lumped,
 }
 
+/// Bending formulation of the quadrilateral.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum QuadBending {
+    /// DKQ, Batoz & Ben Tahar (1982).
+    Dkq,
+    /// Mean of the two diagonal splits into DKT triangles (Batoz, Bathe & Ho 1980):
+    /// passes the same patch tests and is more accurate than DKQ on coarse meshes (the
+    /// default; see `plate` module docs and the plate benchmarks).
+    #[default]
+    DktPairAverage,
+}
+
 /// Element formulation options.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShellOptions {
@@ -134,6 +150,8 @@ pub struct ShellOptions {
     /// Apply the rigid-link warping correction to warped quadrilaterals (default
     /// `true`). Without it the flat element at the projected nodes is used directly.
     pub warping_correction: bool,
+    /// Bending formulation of quadrilaterals (default [`QuadBending::DktPairAverage`]).
+    pub quad_bending: QuadBending,
 }
 
 impl Default for ShellOptions {
@@ -141,6 +159,7 @@ impl Default for ShellOptions {
         Self {
             drilling_penalty: 1.0,
             warping_correction: true,
+            quad_bending: QuadBending::default(),
         }
     }
 }
@@ -196,7 +215,7 @@ fn split<const N: usize, const D: usize, const H: usize>(
 }
 
 /// Four-node flat shell (Shell63-style): membrane with drilling and incompatible
-/// modes, DKQ bending, warping correction.
+/// modes, Kirchhoff bending (DKT pair average by default, or DKQ), warping correction.
 #[derive(Debug, Clone)]
 pub struct ShellQuad {
     nodes: [Point3<f64>; 4],
@@ -289,7 +308,11 @@ impl ShellQuad {
     /// Stiffness of the flat element in the local frame at the projected nodes.
     pub fn local_stiffness(&self) -> Matrix24 {
         let (km, _) = self.membrane();
-        let kb = plate::dkq_stiffness(&self.geom.xy, &self.section.bending_rigidity());
+        let db = self.section.bending_rigidity();
+        let kb = match self.options.quad_bending {
+            QuadBending::Dkq => plate::dkq_stiffness(&self.geom.xy, &db),
+            QuadBending::DktPairAverage => plate::dkt_pair_average_stiffness(&self.geom.xy, &db),
+        };
         combine::<4, 24, 12>(&km, &kb)
     }
 
@@ -326,10 +349,28 @@ impl ShellQuad {
         let (_, recovery) = self.membrane();
         let eps = membrane::quad_strain(&self.geom.xy, &recovery, &dm, xi, eta);
         let n = self.section.membrane_rigidity() * eps;
-        let edges = plate::kirchhoff_edges(&self.geom.xy);
-        let (_, b, _) = plate::dkq_point(&self.geom.xy, &edges, xi, eta);
-        let m = self.section.bending_rigidity() * (b * db);
-        ShellStress::from_resultants([n[0], n[1], n[2]], [m[0], m[1], m[2]], self.section.thickness)
+        let kappa = match self.options.quad_bending {
+            QuadBending::Dkq => {
+                let edges = plate::kirchhoff_edges(&self.geom.xy);
+                let (_, b, _) = plate::dkq_point(&self.geom.xy, &edges, xi, eta);
+                b * db
+            }
+            QuadBending::DktPairAverage => {
+                let (n, _, _) = quadrature::bilinear(xi, eta);
+                let xy = &self.geom.xy;
+                let p = [
+                    (0..4).map(|i| n[i] * xy[i][0]).sum(),
+                    (0..4).map(|i| n[i] * xy[i][1]).sum(),
+                ];
+                plate::dkt_pair_average_curvature(xy, &db, p)
+            }
+        };
+        let m = self.section.bending_rigidity() * kappa;
+        ShellStress::from_resultants(
+            [n[0], n[1], n[2]],
+            [m[0], m[1], m[2]],
+            self.section.thickness,
+        )
     }
 
     /// Stress state at the element centre (ξ = η = 0).
@@ -456,7 +497,11 @@ impl ShellTriangle {
         let edges = plate::kirchhoff_edges(&self.geom.xy);
         let (_, b) = plate::dkt_point(&self.geom.xy, &edges, &l);
         let m = self.section.bending_rigidity() * (b * db);
-        ShellStress::from_resultants([n[0], n[1], n[2]], [m[0], m[1], m[2]], self.section.thickness)
+        ShellStress::from_resultants(
+            [n[0], n[1], n[2]],
+            [m[0], m[1], m[2]],
+            self.section.thickness,
+        )
     }
 
     /// Stress state at the centroid.

@@ -25,6 +25,18 @@
 //! (so `Mx = −D (w,xx + ν w,yy)`), energy `½ ∫ κᵀ (t³/12) D κ dA`: 2 × 2 Gauss for DKQ
 //! (as in Batoz & Ben Tahar), the exact 3-point rule for DKT. No transverse-shear
 //! energy, hence no shear locking.
+//!
+//! # Quadrilateral from overlapping DKT triangles
+//!
+//! [`dkt_pair_average_stiffness`]: the quadrilateral's bending stiffness as the mean of
+//! its two diagonal splits into DKT triangles,
+//! `K = ½ (K_DKT(1,2,3) + K_DKT(1,3,4)) + ½ (K_DKT(1,2,4) + K_DKT(2,3,4))`
+//! (the "overlapping triangles" construction used for quadrilateral plates built from
+//! triangles, e.g. MacNeal's QUAD2 in NASTRAN, and Batoz & Dhatt, *Modélisation des
+//! structures par éléments finis*, vol. 2, §5.4). Each split passes the
+//! constant-curvature patch test and has only rigid zero-energy modes, so the mean
+//! does too; on the benchmark plates it is markedly more accurate than DKQ on coarse
+//! meshes (measured in `fem/tests/plate_benchmarks.rs`).
 
 use nalgebra::{Matrix2, SMatrix, Vector2};
 
@@ -89,7 +101,10 @@ pub(crate) fn beta_matrix<const N: usize, const D: usize>(
 }
 
 /// Curvature matrix from the x- and y-derivatives of `H`.
-fn curvature<const D: usize>(hx: &SMatrix<f64, 2, D>, hy: &SMatrix<f64, 2, D>) -> SMatrix<f64, 3, D> {
+fn curvature<const D: usize>(
+    hx: &SMatrix<f64, 2, D>,
+    hy: &SMatrix<f64, 2, D>,
+) -> SMatrix<f64, 3, D> {
     let mut b = SMatrix::<f64, 3, D>::zeros();
     b.row_mut(0).copy_from(&hx.row(0));
     b.row_mut(1).copy_from(&hy.row(1));
@@ -159,7 +174,10 @@ pub(crate) fn dkq_point(
 }
 
 /// DKQ bending stiffness (12 × 12, per node `w, θx, θy`), 2 × 2 Gauss.
-pub(crate) fn dkq_stiffness(xy: &[[f64; 2]; 4], db: &nalgebra::Matrix3<f64>) -> SMatrix<f64, 12, 12> {
+pub(crate) fn dkq_stiffness(
+    xy: &[[f64; 2]; 4],
+    db: &nalgebra::Matrix3<f64>,
+) -> SMatrix<f64, 12, 12> {
     let edges = kirchhoff_edges(xy);
     let mut k = SMatrix::<f64, 12, 12>::zeros();
     for &(xi, wx) in &GAUSS2 {
@@ -209,4 +227,76 @@ pub(crate) fn dkt_stiffness(xy: &[[f64; 2]; 3], db: &nalgebra::Matrix3<f64>) -> 
         k += b.transpose() * db * b * (w * area);
     }
     (k + k.transpose()) * 0.5
+}
+
+/// The two diagonal splits of a quadrilateral into triangles (node indices).
+pub(crate) const QUAD_SPLITS: [[[usize; 3]; 2]; 2] =
+    [[[0, 1, 2], [0, 2, 3]], [[0, 1, 3], [1, 2, 3]]];
+
+/// Mean of the DKT stiffnesses of the two diagonal splits (12 × 12, per node
+/// `w, θx, θy`).
+pub(crate) fn dkt_pair_average_stiffness(
+    xy: &[[f64; 2]; 4],
+    db: &nalgebra::Matrix3<f64>,
+) -> SMatrix<f64, 12, 12> {
+    let mut k = SMatrix::<f64, 12, 12>::zeros();
+    for split in &QUAD_SPLITS {
+        for tri in split {
+            let txy = [xy[tri[0]], xy[tri[1]], xy[tri[2]]];
+            let kt = dkt_stiffness(&txy, db);
+            for a in 0..3 {
+                for b in 0..3 {
+                    for c in 0..3 {
+                        for d in 0..3 {
+                            k[(3 * tri[a] + c, 3 * tri[b] + d)] += 0.5 * kt[(3 * a + c, 3 * b + d)];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    k
+}
+
+/// Curvature of the pair-averaged element at local point (x, y) for bending DOFs `d`:
+/// per split, the mean over the triangles that contain the point, then the mean of the
+/// two splits.
+pub(crate) fn dkt_pair_average_curvature(
+    xy: &[[f64; 2]; 4],
+    d: &nalgebra::SVector<f64, 12>,
+    p: [f64; 2],
+) -> nalgebra::Vector3<f64> {
+    let mut total = nalgebra::Vector3::zeros();
+    for split in &QUAD_SPLITS {
+        let mut sum = nalgebra::Vector3::zeros();
+        let mut count = 0usize;
+        let mut best: Option<(f64, nalgebra::Vector3<f64>)> = None;
+        for tri in split {
+            let txy = [xy[tri[0]], xy[tri[1]], xy[tri[2]]];
+            let (g, _) = tri_gradients(&txy);
+            let mut l = [0.0; 3];
+            for i in 0..3 {
+                l[i] =
+                    g[i][0] * (p[0] - txy[(i + 1) % 3][0]) + g[i][1] * (p[1] - txy[(i + 1) % 3][1]);
+            }
+            let edges = kirchhoff_edges(&txy);
+            let (_, b) = dkt_point(&txy, &edges, &l);
+            let dt = nalgebra::SVector::<f64, 9>::from_fn(|r, _| d[3 * tri[r / 3] + r % 3]);
+            let kappa = b * dt;
+            let min_l = l.iter().fold(f64::INFINITY, |a, &v| a.min(v));
+            if min_l >= -1e-9 {
+                sum += kappa;
+                count += 1;
+            }
+            if best.as_ref().is_none_or(|(m, _)| min_l > *m) {
+                best = Some((min_l, kappa));
+            }
+        }
+        total += if count > 0 {
+            sum / count as f64
+        } else {
+            best.map(|(_, k)| k).unwrap_or_default()
+        };
+    }
+    total * 0.5
 }

@@ -49,10 +49,7 @@ impl PointMass {
                 "the inertia tensor must be positive semi-definite (smallest principal moment {min_eig:e} kg m^2)"
             ));
         }
-        Ok(Self {
-            mass,
-            inertia: sym,
-        })
+        Ok(Self { mass, inertia: sym })
     }
 
     /// Mass and principal moments `(Ixx, Iyy, Izz)` about the global axes.

@@ -27,7 +27,9 @@ pub struct SurfaceStress {
 impl SurfaceStress {
     /// From the three components; computes von Mises.
     pub fn new(sx: f64, sy: f64, txy: f64) -> Self {
-        let von_mises = (sx * sx - sx * sy + sy * sy + 3.0 * txy * txy).max(0.0).sqrt();
+        let von_mises = (sx * sx - sx * sy + sy * sy + 3.0 * txy * txy)
+            .max(0.0)
+            .sqrt();
         Self {
             sx,
             sy,

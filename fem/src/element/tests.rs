@@ -19,9 +19,18 @@ fn acm_functions_are_hermite_interpolants() {
                 let dxi = (fx[i][k] - fxm[i][k]) / (2.0 * h);
                 let deta = (fe[i][k] - fem[i][k]) / (2.0 * h);
                 let expect = |kk: usize| if i == j && k == kk { 1.0 } else { 0.0 };
-                assert!((val - expect(0)).abs() < 1e-9, "value N[{i}][{k}] at node {j}");
-                assert!((dxi - expect(1)).abs() < 1e-6, "d/dxi N[{i}][{k}] at node {j}");
-                assert!((deta - expect(2)).abs() < 1e-6, "d/deta N[{i}][{k}] at node {j}");
+                assert!(
+                    (val - expect(0)).abs() < 1e-9,
+                    "value N[{i}][{k}] at node {j}"
+                );
+                assert!(
+                    (dxi - expect(1)).abs() < 1e-6,
+                    "d/dxi N[{i}][{k}] at node {j}"
+                );
+                assert!(
+                    (deta - expect(2)).abs() < 1e-6,
+                    "d/deta N[{i}][{k}] at node {j}"
+                );
             }
         }
     }
@@ -56,7 +65,10 @@ fn quadrature_rules_are_exact() {
     let s: f64 = GAUSS4.iter().map(|(x, w)| w * x.powi(6)).sum();
     assert!((s - 2.0 / 7.0).abs() < 1e-14);
     // TRI6, degree 4: ∫ L1^2 L2^2 dA / A = 2·2!2!/6! = 8/720
-    let s: f64 = TRI6.iter().map(|(l, w)| w * l[0].powi(2) * l[1].powi(2)).sum();
+    let s: f64 = TRI6
+        .iter()
+        .map(|(l, w)| w * l[0].powi(2) * l[1].powi(2))
+        .sum();
     assert!((s - 8.0 / 720.0).abs() < 1e-12, "{s}");
     let s: f64 = TRI6.iter().map(|(l, w)| w * l[0].powi(4)).sum();
     assert!((s - 2.0 * 24.0 / 720.0).abs() < 1e-12, "{s}");
@@ -77,10 +89,15 @@ fn membrane_and_bending_parts_each_have_three_zero_modes() {
         let (km, _) = super::membrane::quad_stiffness(&xy, &sec.membrane_rigidity(), g);
         let kb = super::plate::dkq_stiffness(&xy, &sec.bending_rigidity());
         for (name, k) in [("membrane", km), ("bending", kb)] {
-            let d = nalgebra::DMatrix::from_fn(12, 12, |i, j| k[(i, j)] / (k[(i, i)] * k[(j, j)]).sqrt());
+            let d = nalgebra::DMatrix::from_fn(12, 12, |i, j| {
+                k[(i, j)] / (k[(i, i)] * k[(j, j)]).sqrt()
+            });
             let ev = d.symmetric_eigenvalues();
             let zeros = ev.iter().filter(|v| v.abs() < 1e-10).count();
-            let min_nonzero = ev.iter().filter(|v| v.abs() >= 1e-10).fold(f64::INFINITY, |a, &b| a.min(b));
+            let min_nonzero = ev
+                .iter()
+                .filter(|v| v.abs() >= 1e-10)
+                .fold(f64::INFINITY, |a, &b| a.min(b));
             assert_eq!(zeros, 3, "{name}: {ev:?}");
             assert!(min_nonzero > 1e-3, "{name}: {ev:?}");
         }
