@@ -321,3 +321,103 @@ fn bad_input_is_rejected_with_clear_errors() {
         Err(ElementError::InvalidOption { .. })
     ));
 }
+
+/// Free meshes: a warped hyperbolic-paraboloid patch of quads, and a folded (90°) strip
+/// of quads and triangles: the assembled stiffness has exactly six zero eigenvalues (no
+/// spurious mechanism from the drilling DOFs where the elements meet at an angle).
+#[test]
+fn free_meshes_have_exactly_six_zero_eigenvalues() {
+    let n = 3;
+    let id = |i: usize, j: usize| j * (n + 1) + i;
+    let mut meshes: Vec<(Vec<Point3<f64>>, Vec<Vec<usize>>)> = Vec::new();
+    // hypar z = 0.3 x y on [0, 0.3]² (every quad warped)
+    let pts: Vec<Point3<f64>> = (0..(n + 1) * (n + 1))
+        .map(|k| {
+            let (x, y) = ((k % (n + 1)) as f64 * 0.1, (k / (n + 1)) as f64 * 0.1);
+            Point3::new(x, y, 3.0 * x * y)
+        })
+        .collect();
+    let quads: Vec<Vec<usize>> = (0..n)
+        .flat_map(|j| (0..n).map(move |i| vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]))
+        .collect();
+    meshes.push((pts, quads));
+    // folded strip: x in [0, 0.3], the y-direction folded up at y = 0.1 by 90°
+    let pts: Vec<Point3<f64>> = (0..(n + 1) * (n + 1))
+        .map(|k| {
+            let (x, j) = ((k % (n + 1)) as f64 * 0.1, k / (n + 1));
+            if j <= 1 {
+                Point3::new(x, j as f64 * 0.1, 0.0)
+            } else {
+                Point3::new(x, 0.1, (j - 1) as f64 * 0.1)
+            }
+        })
+        .collect();
+    let mut elems: Vec<Vec<usize>> = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+            if (i + j) % 2 == 0 {
+                elems.push(q.to_vec());
+            } else {
+                elems.push(vec![q[0], q[1], q[2]]);
+                elems.push(vec![q[0], q[2], q[3]]);
+            }
+        }
+    }
+    meshes.push((pts, elems));
+    for (pts, elems) in &meshes {
+        for quad_bending in BENDINGS {
+            let opts = ShellOptions { quad_bending, ..Default::default() };
+            let nd = 6 * pts.len();
+            let mut k = DMatrix::<f64>::zeros(nd, nd);
+            for e in elems {
+                let (ke, nn): (DMatrix<f64>, usize) = if e.len() == 4 {
+                    let q = ShellQuad::with_options([pts[e[0]], pts[e[1]], pts[e[2]], pts[e[3]]], steel(1e-3), opts).unwrap();
+                    (dense(&q.stiffness()), 4)
+                } else {
+                    let t = ShellTriangle::with_options([pts[e[0]], pts[e[1]], pts[e[2]]], steel(1e-3), opts).unwrap();
+                    (dense(&t.stiffness()), 3)
+                };
+                for a in 0..nn {
+                    for b in 0..nn {
+                        for r in 0..6 {
+                            for c in 0..6 {
+                                k[(6 * e[a] + r, 6 * e[b] + c)] += ke[(6 * a + r, 6 * b + c)];
+                            }
+                        }
+                    }
+                }
+            }
+            let ev = scaled_eigenvalues(&k);
+            let (nz, gap) = zero_count(&ev, 1e-9);
+            assert_eq!(nz, 6, "{quad_bending:?}: eigenvalues {:?}", &ev[..8]);
+            assert!(gap > 1e-8, "{quad_bending:?}: gap {gap:e}");
+        }
+    }
+}
+
+/// Kernel cost (informational; run with --ignored --nocapture in release).
+#[test]
+#[ignore = "timing only"]
+fn kernel_timing() {
+    let nodes = quad_nodes(0.001);
+    let t0 = std::time::Instant::now();
+    let mut acc = 0.0;
+    let n = 20_000;
+    for i in 0..n {
+        let mut p = nodes;
+        p[0].x += i as f64 * 1e-9;
+        let q = ShellQuad::new(p, steel(1e-3)).unwrap();
+        acc += q.stiffness()[(0, 0)];
+    }
+    let tk = t0.elapsed().as_secs_f64() / n as f64;
+    let t0 = std::time::Instant::now();
+    for i in 0..n {
+        let mut p = nodes;
+        p[0].x += i as f64 * 1e-9;
+        let q = ShellQuad::new(p, steel(1e-3)).unwrap();
+        acc += q.mass(MassKind::Consistent)[(0, 0)];
+    }
+    let tm = t0.elapsed().as_secs_f64() / n as f64;
+    eprintln!("quad: new+stiffness {:.1} us, new+consistent mass {:.1} us ({acc:e})", tk * 1e6, tm * 1e6);
+}

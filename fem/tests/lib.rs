@@ -1,5 +1,6 @@
 //! Integration tests of the `fem` crate (one test binary).
 
+mod element_beams;
 mod element_common;
 mod element_invariants;
 mod element_patch;
