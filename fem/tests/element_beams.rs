@@ -73,7 +73,11 @@ fn macneal_harder_straight_cantilever() {
             let out = tip(trapezoid, 2, bending) / 0.4321;
             eprintln!(
                 "MacNeal-Harder {bending:?} {}: extension {ext:.4}, in-plane shear {inp:.4}, out-of-plane shear {out:.4} (ratios to target)",
-                if trapezoid { "trapezoidal" } else { "rectangular" }
+                if trapezoid {
+                    "trapezoidal"
+                } else {
+                    "rectangular"
+                }
             );
             assert!((ext - 1.0).abs() < 0.01, "extension ratio {ext}");
             if trapezoid {
@@ -102,7 +106,9 @@ fn warping_correction_restores_rigid_body_exactness() {
             warping_correction,
             ..Default::default()
         };
-        let k = ShellQuad::with_options(nodes, steel(1e-3), opts).unwrap().stiffness();
+        let k = ShellQuad::with_options(nodes, steel(1e-3), opts)
+            .unwrap()
+            .stiffness();
         rigid_modes(&nodes, &c)
             .iter()
             .map(|r| {
@@ -114,5 +120,8 @@ fn warping_correction_restores_rigid_body_exactness() {
     let with = rel(true);
     let without = rel(false);
     assert!(with < 1e-12, "with links: {with:e}");
-    assert!(without > 1e-6, "without links the warped element strains under rigid rotation: {without:e}");
+    assert!(
+        without > 1e-6,
+        "without links the warped element strains under rigid rotation: {without:e}"
+    );
 }

@@ -140,6 +140,21 @@ fn triangle_has_exactly_six_zero_eigenvalues() {
 }
 
 #[test]
+fn global_matrices_are_the_transformed_local_ones() {
+    // K = Tᵀ K_local T with the public transformation (rotation + warping links)
+    for h in [0.0, 0.003] {
+        let q = ShellQuad::new(quad_nodes(h), steel(1e-3)).unwrap();
+        let t = q.transformation();
+        let k = t.transpose() * q.local_stiffness() * t;
+        assert!((k - q.stiffness()).norm() < 1e-12 * k.norm());
+    }
+    let e = ShellTriangle::new(tri_nodes(), steel(1e-3)).unwrap();
+    let t = e.transformation();
+    let k = t.transpose() * e.local_stiffness() * t;
+    assert!((k - e.stiffness()).norm() < 1e-12 * k.norm());
+}
+
+#[test]
 fn stiffness_and_mass_are_symmetric() {
     let q = ShellQuad::new(quad_nodes(0.002), steel(1e-3)).unwrap();
     assert_symmetric(&q.stiffness(), "quad K");
@@ -329,7 +344,8 @@ fn bad_input_is_rejected_with_clear_errors() {
 fn free_meshes_have_exactly_six_zero_eigenvalues() {
     let n = 3;
     let id = |i: usize, j: usize| j * (n + 1) + i;
-    let mut meshes: Vec<(Vec<Point3<f64>>, Vec<Vec<usize>>)> = Vec::new();
+    type Mesh = (Vec<Point3<f64>>, Vec<Vec<usize>>);
+    let mut meshes: Vec<Mesh> = Vec::new();
     // hypar z = 0.3 x y on [0, 0.3]² (every quad warped)
     let pts: Vec<Point3<f64>> = (0..(n + 1) * (n + 1))
         .map(|k| {
@@ -338,7 +354,9 @@ fn free_meshes_have_exactly_six_zero_eigenvalues() {
         })
         .collect();
     let quads: Vec<Vec<usize>> = (0..n)
-        .flat_map(|j| (0..n).map(move |i| vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]))
+        .flat_map(|j| {
+            (0..n).map(move |i| vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])
+        })
         .collect();
     meshes.push((pts, quads));
     // folded strip: x in [0, 0.3], the y-direction folded up at y = 0.1 by 90°
@@ -367,15 +385,28 @@ fn free_meshes_have_exactly_six_zero_eigenvalues() {
     meshes.push((pts, elems));
     for (pts, elems) in &meshes {
         for quad_bending in BENDINGS {
-            let opts = ShellOptions { quad_bending, ..Default::default() };
+            let opts = ShellOptions {
+                quad_bending,
+                ..Default::default()
+            };
             let nd = 6 * pts.len();
             let mut k = DMatrix::<f64>::zeros(nd, nd);
             for e in elems {
                 let (ke, nn): (DMatrix<f64>, usize) = if e.len() == 4 {
-                    let q = ShellQuad::with_options([pts[e[0]], pts[e[1]], pts[e[2]], pts[e[3]]], steel(1e-3), opts).unwrap();
+                    let q = ShellQuad::with_options(
+                        [pts[e[0]], pts[e[1]], pts[e[2]], pts[e[3]]],
+                        steel(1e-3),
+                        opts,
+                    )
+                    .unwrap();
                     (dense(&q.stiffness()), 4)
                 } else {
-                    let t = ShellTriangle::with_options([pts[e[0]], pts[e[1]], pts[e[2]]], steel(1e-3), opts).unwrap();
+                    let t = ShellTriangle::with_options(
+                        [pts[e[0]], pts[e[1]], pts[e[2]]],
+                        steel(1e-3),
+                        opts,
+                    )
+                    .unwrap();
                     (dense(&t.stiffness()), 3)
                 };
                 for a in 0..nn {
@@ -419,5 +450,9 @@ fn kernel_timing() {
         acc += q.mass(MassKind::Consistent)[(0, 0)];
     }
     let tm = t0.elapsed().as_secs_f64() / n as f64;
-    eprintln!("quad: new+stiffness {:.1} us, new+consistent mass {:.1} us ({acc:e})", tk * 1e6, tm * 1e6);
+    eprintln!(
+        "quad: new+stiffness {:.1} us, new+consistent mass {:.1} us ({acc:e})",
+        tk * 1e6,
+        tm * 1e6
+    );
 }

@@ -227,3 +227,56 @@ pub(crate) fn warping_links(heights: &[f64; 4]) -> SMatrix<f64, 24, 24> {
     }
     w
 }
+
+/// `Tᵀ A T` for `T = W R_blk` (links `W` from `heights`, if any, then the block
+/// rotation), computed block-wise instead of with dense D × D products:
+/// `A' = Wᵀ A W` by column and row operations, then `R_blkᵀ A' R_blk` per 3 × 3 block.
+pub(crate) fn to_global<const D: usize>(
+    a: &SMatrix<f64, D, D>,
+    rot: &Matrix3<f64>,
+    heights: Option<&[f64]>,
+) -> SMatrix<f64, D, D> {
+    let mut a = *a;
+    if let Some(h) = heights {
+        // A W: col(6i+4) −= hᵢ col(6i), col(6i+3) += hᵢ col(6i+1)
+        for (i, &hi) in h.iter().enumerate() {
+            if hi == 0.0 {
+                continue;
+            }
+            let o = 6 * i;
+            for r in 0..D {
+                a[(r, o + 4)] -= hi * a[(r, o)];
+                a[(r, o + 3)] += hi * a[(r, o + 1)];
+            }
+        }
+        // Wᵀ (A W): row(6i+4) −= hᵢ row(6i), row(6i+3) += hᵢ row(6i+1)
+        for (i, &hi) in h.iter().enumerate() {
+            if hi == 0.0 {
+                continue;
+            }
+            let o = 6 * i;
+            for c in 0..D {
+                a[(o + 4, c)] -= hi * a[(o, c)];
+                a[(o + 3, c)] += hi * a[(o + 1, c)];
+            }
+        }
+    }
+    let rt = rot.transpose();
+    let mut out = SMatrix::<f64, D, D>::zeros();
+    for bi in 0..D / 3 {
+        for bj in 0..D / 3 {
+            let blk = a.fixed_view::<3, 3>(3 * bi, 3 * bj);
+            let g = rt * blk * rot;
+            out.fixed_view_mut::<3, 3>(3 * bi, 3 * bj).copy_from(&g);
+        }
+    }
+    // exact symmetry
+    for i in 0..D {
+        for j in 0..i {
+            let m = 0.5 * (out[(i, j)] + out[(j, i)]);
+            out[(i, j)] = m;
+            out[(j, i)] = m;
+        }
+    }
+    out
+}

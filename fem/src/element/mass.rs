@@ -38,7 +38,7 @@
 
 use nalgebra::SMatrix;
 
-use super::plate::{dkq_point, dkt_point, kirchhoff_edges};
+use super::plate::{dkq_beta, dkt_point, kirchhoff_edges};
 use super::quadrature::{GAUSS4, QUAD_NODES, TRI6, bilinear, quad_jacobian, tri_gradients};
 
 /// ACM functions at (ξ, η): per node `[N_w, N_ξ, N_η]`.
@@ -57,14 +57,22 @@ pub(crate) fn acm_functions(xi: f64, eta: f64) -> [[f64; 3]; 4] {
     out
 }
 
-/// Row vector `w = n · d` (per node `w, θx, θy`) of the ACM-type transverse field.
-fn quad_w_row(xy: &[[f64; 2]; 4], xi: f64, eta: f64) -> SMatrix<f64, 1, 12> {
+/// Jacobians of the bilinear map at the four nodes.
+fn nodal_jacobians(xy: &[[f64; 2]; 4]) -> [[[f64; 2]; 2]; 4] {
+    std::array::from_fn(|i| {
+        let [xi_i, eta_i] = QUAD_NODES[i];
+        let (_, dxi, deta) = bilinear(xi_i, eta_i);
+        quad_jacobian(xy, &dxi, &deta).j
+    })
+}
+
+/// Row vector `w = n · d` (per node `w, θx, θy`) of the ACM-type transverse field, with
+/// the nodal Jacobians `jn`.
+fn quad_w_row(jn: &[[[f64; 2]; 2]; 4], xi: f64, eta: f64) -> SMatrix<f64, 1, 12> {
     let f = acm_functions(xi, eta);
     let mut row = SMatrix::<f64, 1, 12>::zeros();
     for i in 0..4 {
-        let [xi_i, eta_i] = QUAD_NODES[i];
-        let (_, dxi, deta) = bilinear(xi_i, eta_i);
-        let j = quad_jacobian(xy, &dxi, &deta).j;
+        let j = jn[i];
         // (w,ξ, w,η) = J (w,x, w,y), with w,x = −θy and w,y = θx.
         // w-coefficient of θx: N_ξ y_ξ + N_η y_η; of θy: −(N_ξ x_ξ + N_η x_η).
         row[3 * i] = f[i][0];
@@ -80,6 +88,7 @@ const B: [usize; 3] = [2, 3, 4]; // bending w, θx, θy slots
 /// Consistent local mass of the quadrilateral.
 pub(crate) fn quad_consistent(xy: &[[f64; 2]; 4], rho: f64, t: f64) -> SMatrix<f64, 24, 24> {
     let edges = kirchhoff_edges(xy);
+    let jn = nodal_jacobians(xy);
     let rot = rho * t.powi(3) / 12.0;
     let mut mb = SMatrix::<f64, 12, 12>::zeros();
     let mut mn = SMatrix::<f64, 4, 4>::zeros(); // ∫ Nᵢ Nⱼ dA
@@ -88,9 +97,10 @@ pub(crate) fn quad_consistent(xy: &[[f64; 2]; 4], rho: f64, t: f64) -> SMatrix<f
             let (n, dxi, deta) = bilinear(xi, eta);
             let det = quad_jacobian(xy, &dxi, &deta).det;
             let w = wx * we * det;
-            let nw = quad_w_row(xy, xi, eta);
-            let (h, _, _) = dkq_point(xy, &edges, xi, eta);
-            mb += (nw.transpose() * nw * (rho * t) + h.transpose() * h * rot) * w;
+            let nw = quad_w_row(&jn, xi, eta);
+            let h = dkq_beta(&edges, xi, eta);
+            mb.gemm_tr(rho * t * w, &nw, &nw, 1.0);
+            mb.gemm_tr(rot * w, &h, &h, 1.0);
             for a in 0..4 {
                 for b in 0..4 {
                     mn[(a, b)] += n[a] * n[b] * w;
@@ -230,7 +240,7 @@ pub(crate) fn tri_consistent(xy: &[[f64; 2]; 3], rho: f64, t: f64) -> SMatrix<f6
     let edges = kirchhoff_edges(xy);
     for (l, w) in &TRI6 {
         let (h, _) = dkt_point(xy, &edges, l);
-        mb += h.transpose() * h * (rot * w * area);
+        mb.gemm_tr(rot * w * area, &h, &h, 1.0);
     }
     // ∫ Lᵢ Lⱼ dA = A/12 (1 + δᵢⱼ)
     let mn = SMatrix::<f64, 3, 3>::from_fn(|i, j| area / 12.0 * if i == j { 2.0 } else { 1.0 });

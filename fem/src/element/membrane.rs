@@ -137,11 +137,14 @@ fn fill_compatible<const N: usize, const D: usize>(
 }
 
 /// Membrane strain operators of the quadrilateral at (ξ, η).
-pub(crate) fn quad_point(xy: &[[f64; 2]; 4], xi: f64, eta: f64) -> QuadMembranePoint {
+pub(crate) fn quad_point(
+    xy: &[[f64; 2]; 4],
+    jac0: &Jacobian,
+    xi: f64,
+    eta: f64,
+) -> QuadMembranePoint {
     let (n, dnxi, dneta) = bilinear(xi, eta);
     let jac = quad_jacobian(xy, &dnxi, &dneta);
-    let (_, d0xi, d0eta) = bilinear(0.0, 0.0);
-    let jac0: Jacobian = quad_jacobian(xy, &d0xi, &d0eta);
     let (_, dmxi, dmeta) = midside(xi, eta);
     let mut dn = [[0.0; 2]; 4];
     let mut dm = [[0.0; 2]; 4];
@@ -177,6 +180,12 @@ pub(crate) fn quad_point(xy: &[[f64; 2]; 4], xi: f64, eta: f64) -> QuadMembraneP
     }
 }
 
+/// Jacobian at the element centre (ξ = η = 0), used by the incompatible modes.
+pub(crate) fn centre_jacobian(xy: &[[f64; 2]; 4]) -> Jacobian {
+    let (_, d0xi, d0eta) = bilinear(0.0, 0.0);
+    quad_jacobian(xy, &d0xi, &d0eta)
+}
+
 /// Condensed quadrilateral membrane stiffness (12 × 12, per node `u, v, θz`) and the
 /// recovery matrix `R` with `α = R d` for the incompatible modes.
 pub(crate) fn quad_stiffness(
@@ -184,18 +193,52 @@ pub(crate) fn quad_stiffness(
     dm: &Matrix3<f64>,
     gamma_t: f64,
 ) -> (SMatrix<f64, 12, 12>, SMatrix<f64, 4, 12>) {
-    let mut kdd = SMatrix::<f64, 12, 12>::zeros();
-    let mut kda = SMatrix::<f64, 12, 4>::zeros();
-    let mut kaa = SMatrix::<f64, 4, 4>::zeros();
+    let jac0 = centre_jacobian(xy);
+    // generalized strain E = [[B, G], [Bw, Gw]] (4 × 16), D' = diag(t D, γ t)
+    let mut dp = SMatrix::<f64, 4, 4>::zeros();
+    dp.fixed_view_mut::<3, 3>(0, 0).copy_from(dm);
+    dp[(3, 3)] = gamma_t;
+    // plain row-major arrays: the 16 × 16 rank-4 update vectorizes well
+    let mut kf = [[0.0f64; 16]; 16];
     for &(xi, wx) in &GAUSS3 {
         for &(eta, we) in &GAUSS3 {
-            let p = quad_point(xy, xi, eta);
+            let p = quad_point(xy, &jac0, xi, eta);
+            let mut e = [[0.0f64; 16]; 4];
+            for c in 0..12 {
+                for r in 0..3 {
+                    e[r][c] = p.b[(r, c)];
+                }
+                e[3][c] = p.bw[(0, c)];
+            }
+            for c in 0..4 {
+                for r in 0..3 {
+                    e[r][12 + c] = p.g[(r, c)];
+                }
+                e[3][12 + c] = p.gw[(0, c)];
+            }
             let w = wx * we * p.det;
-            kdd += (p.b.transpose() * dm * p.b + p.bw.transpose() * p.bw * gamma_t) * w;
-            kda += (p.b.transpose() * dm * p.g + p.bw.transpose() * p.gw * gamma_t) * w;
-            kaa += (p.g.transpose() * dm * p.g + p.gw.transpose() * p.gw * gamma_t) * w;
+            let mut de = [[0.0f64; 16]; 4];
+            for r in 0..4 {
+                for c in 0..16 {
+                    de[r][c] = w
+                        * (dp[(r, 0)] * e[0][c]
+                            + dp[(r, 1)] * e[1][c]
+                            + dp[(r, 2)] * e[2][c]
+                            + dp[(r, 3)] * e[3][c]);
+                }
+            }
+            for (i, row) in kf.iter_mut().enumerate() {
+                let (a0, a1, a2, a3) = (e[0][i], e[1][i], e[2][i], e[3][i]);
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v += a0 * de[0][j] + a1 * de[1][j] + a2 * de[2][j] + a3 * de[3][j];
+                }
+            }
         }
     }
+    let kfull = SMatrix::<f64, 16, 16>::from_fn(|i, j| 0.5 * (kf[i][j] + kf[j][i]));
+    let kdd: SMatrix<f64, 12, 12> = kfull.fixed_view::<12, 12>(0, 0).into_owned();
+    let kda: SMatrix<f64, 12, 4> = kfull.fixed_view::<12, 4>(0, 12).into_owned();
+    let kaa: SMatrix<f64, 4, 4> = kfull.fixed_view::<4, 4>(12, 12).into_owned();
     // K_αα is SPD for any valid (convex) geometry; fall back to a pseudo-inverse-free
     // zero recovery if it is not (cannot happen after the geometry checks).
     let kaa_inv = kaa
@@ -217,7 +260,7 @@ pub(crate) fn quad_strain(
     xi: f64,
     eta: f64,
 ) -> SVector<f64, 3> {
-    let p = quad_point(xy, xi, eta);
+    let p = quad_point(xy, &centre_jacobian(xy), xi, eta);
     let alpha = recovery * d;
     p.b * d + p.g * alpha
 }
@@ -250,7 +293,9 @@ pub(crate) fn tri_stiffness(
     let mut k = SMatrix::<f64, 9, 9>::zeros();
     for (l, w) in &TRI3 {
         let (b, bw) = tri_point(xy, l);
-        k += (b.transpose() * dm * b + bw.transpose() * bw * gamma_t) * (w * area);
+        let db = dm * b;
+        k.gemm_tr(w * area, &b, &db, 1.0);
+        k.gemm_tr(w * area * gamma_t, &bw, &bw, 1.0);
     }
     (k + k.transpose()) * 0.5
 }

@@ -59,7 +59,8 @@ pub use point_mass::PointMass;
 pub use stress::{ShellStress, SurfaceStress};
 
 use frame::{
-    QuadGeometry, TriGeometry, quad_geometry, rotation_matrix, tri_geometry, warping_links,
+    QuadGeometry, TriGeometry, quad_geometry, rotation_matrix, to_global, tri_geometry,
+    warping_links,
 };
 
 /// 24 × 24 matrix of a quadrilateral (4 nodes × 6 DOFs).
@@ -318,9 +319,17 @@ impl ShellQuad {
 
     /// Global stiffness matrix (N/m, N, N·m per DOF pair).
     pub fn stiffness(&self) -> Matrix24 {
-        let t = self.transformation();
-        let k = t.transpose() * self.local_stiffness() * t;
-        (k + k.transpose()) * 0.5
+        to_global(
+            &self.local_stiffness(),
+            &self.geom.frame.rotation,
+            self.links(),
+        )
+    }
+
+    fn links(&self) -> Option<&[f64]> {
+        self.options
+            .warping_correction
+            .then_some(&self.geom.heights[..])
     }
 
     /// Global mass matrix (kg, kg·m, kg·m²).
@@ -328,11 +337,11 @@ impl ShellQuad {
         let rho = self.section.material.density;
         let t = self.section.thickness;
         match kind {
-            MassKind::Consistent => {
-                let tr = self.transformation();
-                let m = tr.transpose() * mass::quad_consistent(&self.geom.xy, rho, t) * tr;
-                (m + m.transpose()) * 0.5
-            }
+            MassKind::Consistent => to_global(
+                &mass::quad_consistent(&self.geom.xy, rho, t),
+                &self.geom.frame.rotation,
+                self.links(),
+            ),
             MassKind::Lumped => {
                 // isotropic per node, so invariant under the rotation; lumped at the
                 // true nodes (no links).
@@ -466,9 +475,7 @@ impl ShellTriangle {
 
     /// Global stiffness matrix.
     pub fn stiffness(&self) -> Matrix18 {
-        let t = self.transformation();
-        let k = t.transpose() * self.local_stiffness() * t;
-        (k + k.transpose()) * 0.5
+        to_global(&self.local_stiffness(), &self.geom.frame.rotation, None)
     }
 
     /// Global mass matrix.
@@ -476,11 +483,11 @@ impl ShellTriangle {
         let rho = self.section.material.density;
         let t = self.section.thickness;
         match kind {
-            MassKind::Consistent => {
-                let tr = self.transformation();
-                let m = tr.transpose() * mass::tri_consistent(&self.geom.xy, rho, t) * tr;
-                (m + m.transpose()) * 0.5
-            }
+            MassKind::Consistent => to_global(
+                &mass::tri_consistent(&self.geom.xy, rho, t),
+                &self.geom.frame.rotation,
+                None,
+            ),
             MassKind::Lumped => {
                 let a = self.geom.area / 3.0;
                 mass::lumped::<3, 18>(&[a, a, a], rho, t)

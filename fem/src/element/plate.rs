@@ -149,6 +149,12 @@ fn serendipity(xi: f64, eta: f64) -> ([[f64; 4]; 3], [[f64; 4]; 3]) {
     (c, m)
 }
 
+/// DKQ: `H` (β = H d) alone at (ξ, η).
+pub(crate) fn dkq_beta(edges: &[KirchhoffEdge; 4], xi: f64, eta: f64) -> SMatrix<f64, 2, 12> {
+    let (c, m) = serendipity(xi, eta);
+    beta_matrix::<4, 12>(edges, &c[0], &m[0])
+}
+
 /// DKQ: `H` (β = H d), curvature matrix `B` (κ = B d) and det J at (ξ, η).
 pub(crate) fn dkq_point(
     xy: &[[f64; 2]; 4],
@@ -183,7 +189,8 @@ pub(crate) fn dkq_stiffness(
     for &(xi, wx) in &GAUSS2 {
         for &(eta, we) in &GAUSS2 {
             let (_, b, det) = dkq_point(xy, &edges, xi, eta);
-            k += b.transpose() * db * b * (wx * we * det);
+            let dbb = db * b;
+            k.gemm_tr(wx * we * det, &b, &dbb, 1.0);
         }
     }
     (k + k.transpose()) * 0.5
@@ -224,7 +231,8 @@ pub(crate) fn dkt_stiffness(xy: &[[f64; 2]; 3], db: &nalgebra::Matrix3<f64>) -> 
     let mut k = SMatrix::<f64, 9, 9>::zeros();
     for (l, w) in &TRI3 {
         let (_, b) = dkt_point(xy, &edges, l);
-        k += b.transpose() * db * b * (w * area);
+        let dbb = db * b;
+        k.gemm_tr(w * area, &b, &dbb, 1.0);
     }
     (k + k.transpose()) * 0.5
 }

@@ -103,3 +103,55 @@ fn membrane_and_bending_parts_each_have_three_zero_modes() {
         }
     }
 }
+
+#[test]
+#[ignore = "timing only"]
+fn kernel_piece_timing() {
+    let xy = [[0.0, 0.0], [0.062, 0.008], [0.055, 0.047], [-0.006, 0.04]];
+    let sec = super::ShellSection::new(1e-3, super::Material::steel_reference());
+    let n = 20_000;
+    let time = |name: &str, f: &dyn Fn(f64) -> f64| {
+        let t0 = std::time::Instant::now();
+        let mut acc = 0.0;
+        for i in 0..n {
+            acc += f(i as f64 * 1e-12);
+        }
+        eprintln!(
+            "{name}: {:.2} us ({acc:e})",
+            t0.elapsed().as_secs_f64() / n as f64 * 1e6
+        );
+    };
+    let dm = sec.membrane_rigidity();
+    let db = sec.bending_rigidity();
+    let pert = |e: f64| {
+        let mut p = xy;
+        p[0][0] += e;
+        p
+    };
+    time("membrane", &|e| {
+        super::membrane::quad_stiffness(&pert(e), &dm, 1e8).0[(0, 0)]
+    });
+    let j0 = super::membrane::centre_jacobian(&xy);
+    time("membrane point x9", &|e| {
+        let mut a = 0.0;
+        for k in 0..9 {
+            let p = super::membrane::quad_point(&pert(e), &j0, 0.1 * k as f64, -0.3);
+            a += p.b.sum() + p.g.sum() + p.bw.sum() + p.gw.sum();
+        }
+        a
+    });
+    time("dkq", &|e| {
+        super::plate::dkq_stiffness(&pert(e), &db)[(0, 0)]
+    });
+    time("dkt pair", &|e| {
+        super::plate::dkt_pair_average_stiffness(&pert(e), &db)[(0, 0)]
+    });
+    time("mass", &|e| {
+        super::mass::quad_consistent(&pert(e), 7800.0, 1e-3)[(0, 0)]
+    });
+    let k = super::mass::quad_consistent(&xy, 7800.0, 1e-3);
+    let r = nalgebra::Matrix3::identity();
+    time("to_global", &|e| {
+        super::frame::to_global(&k, &r, Some(&[e, -e, e, -e]))[(0, 0)]
+    });
+}
