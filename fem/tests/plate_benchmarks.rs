@@ -10,6 +10,22 @@
 //! The generalized problem `K φ = λ M φ` is reduced to the standard form with the
 //! Cholesky factor of M, `L⁻¹ K L⁻ᵀ y = λ y`, and solved by faer's dense
 //! self-adjoint eigenvalue routine.
+//!
+//! Measured (consistent mass, `refinement_table`, release), error in % against the
+//! reference at 8 × 8 / 16 × 16 / 32 × 32:
+//!
+//! | problem, element | mode 1 | mode 2 | mode 3 | mode 4 | mode 5 | mode 6 |
+//! | --- | --- | --- | --- | --- | --- | --- |
+//! | SS, DKT-pair quad (default) | −0.45/−0.12/−0.03 | −0.77/−0.21/−0.06 | same | −1.57/−0.45/−0.12 | −0.96/−0.29/−0.08 | same |
+//! | SS, DKQ | −1.15/−0.29/−0.08 | −1.76/−0.47/−0.12 | same | −4.29/−1.15/−0.30 | −1.80/−0.52/−0.14 | same |
+//! | FV16, DKT-pair quad | −0.70/−0.71/−0.72 | −0.03/−0.35/−0.43 | −0.41/−0.65/−0.72 | −0.85/−0.91/−0.94 | −0.05/−0.50/−0.64 | +0.21/−0.27/−0.42 |
+//! | FV16, DKQ | −0.78/−0.75/−0.74 | −0.67/−0.53/−0.48 | −0.48/−0.69/−0.74 | −1.38/−1.06/−0.98 | −1.11/−0.80/−0.72 | −2.10/−0.91/−0.59 |
+//!
+//! On FV16 all formulations (DKQ from below, the DKT pair from above, DKT triangles)
+//! meet at 32 × 32 within 0.2 % at 0.5–0.95 % *below* the published values
+//! (λ² ≈ 3.471, 8.507, 21.28, 27.20, 30.96, 54.18 against the listed 3.492, 8.525,
+//! 21.43, 27.33, 31.11, 54.44): the NAFEMS figures lie above the converged Kirchhoff
+//! solution, so the 1 % bar leaves little room on mode 4.
 
 use faer::{Mat, Par, Side};
 use fem::element::{
@@ -385,17 +401,51 @@ fn lumped_mass_16x16() {
     assert!(max_abs(&errors(&f, &FV16)) < 0.03);
 }
 
+/// 8 × 8, 16 × 16 and 32 × 32 for every formulation, with the observed order
+/// 16 → 32 against the Navier solution (must exceed 1.6 for every mode).
 #[test]
-#[ignore = "slow (about 1 min in release): 32 x 32 dense eigenproblems; run with --ignored"]
-fn refinement_32x32() {
+#[ignore = "slow (about 2 min in release): 32 x 32 dense eigenproblems; run with --ignored"]
+fn refinement_table() {
     let r = navier();
     for (name, support, reference) in [
         ("SS", Support::SimplySupported, &r),
         ("FV16", Support::CantileverX0, &FV16),
     ] {
         for mesh in [PAIR, DKQ, Mesh::Triangles] {
-            let f = frequencies(32, mesh, support, MassKind::Consistent, false);
-            report(&format!("{name} {}", label(mesh)), 32, &f, reference);
+            let f: Vec<Vec<f64>> = [8, 16, 32]
+                .iter()
+                .map(|&n| frequencies(n, mesh, support, MassKind::Consistent, false))
+                .collect();
+            eprintln!(
+                "{name} {}: mode, reference, (f, err %) for 8, 16, 32; rate 16->32",
+                label(mesh)
+            );
+            for m in 0..6 {
+                let e: Vec<f64> = f
+                    .iter()
+                    .map(|fi| (fi[m] - reference[m]) / reference[m])
+                    .collect();
+                let rate = (e[1].abs() / e[2].abs()).log2();
+                eprintln!(
+                    "| {} | {:.4} | {:.5} ({:+.3}) | {:.5} ({:+.3}) | {:.5} ({:+.3}) | {rate:.2} |",
+                    m + 1,
+                    reference[m],
+                    f[0][m],
+                    100.0 * e[0],
+                    f[1][m],
+                    100.0 * e[1],
+                    f[2][m],
+                    100.0 * e[2]
+                );
+                if support == Support::SimplySupported {
+                    assert!(
+                        rate > 1.6,
+                        "{name} {} mode {}: rate {rate}",
+                        label(mesh),
+                        m + 1
+                    );
+                }
+            }
         }
     }
 }

@@ -13,9 +13,9 @@
 //! `(h, −h, h, −h)`; `2h` is the height difference between the ends of an edge.
 //!
 //! **Warping correction.** The flat element is formulated at the projected nodes
-//! `x_i' = x_i − h_i e3`, joined to the true nodes by rigid links (MacNeal, *Finite
-//! Elements: Their Design and Performance*, 1994, §6.4; Code_Aster R3.07.03 for DKQ;
-//! the same offset used in MITC4 implementations of Dvorkin & Bathe practice). With a
+//! `x_i' = x_i − h_i e3`, joined to the true nodes by rigid links (the rigid-offset
+//! treatment of warped flat quadrilaterals discussed by MacNeal, *Finite Elements:
+//! Their Design and Performance*, 1994, chapter on warped elements). With a
 //! link `x_i' − x_i = −h_i e3` the small-rotation rigid-link kinematics give, in the
 //! local frame,
 //!

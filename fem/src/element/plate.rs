@@ -28,12 +28,11 @@
 //!
 //! # Quadrilateral from overlapping DKT triangles
 //!
-//! [`dkt_pair_average_stiffness`]: the quadrilateral's bending stiffness as the mean of
+//! `dkt_pair_average_stiffness`: the quadrilateral's bending stiffness as the mean of
 //! its two diagonal splits into DKT triangles,
 //! `K = ½ (K_DKT(1,2,3) + K_DKT(1,3,4)) + ½ (K_DKT(1,2,4) + K_DKT(2,3,4))`
-//! (the "overlapping triangles" construction used for quadrilateral plates built from
-//! triangles, e.g. MacNeal's QUAD2 in NASTRAN, and Batoz & Dhatt, *Modélisation des
-//! structures par éléments finis*, vol. 2, §5.4). Each split passes the
+//! (the "four overlapping triangles" construction of early NASTRAN quadrilaterals,
+//! here with DKT triangles). Each split passes the
 //! constant-curvature patch test and has only rigid zero-energy modes, so the mean
 //! does too; on the benchmark plates it is markedly more accurate than DKQ on coarse
 //! meshes (measured in `fem/tests/plate_benchmarks.rs`).
