@@ -5,4 +5,5 @@ mod element_common;
 mod element_invariants;
 mod element_patch;
 mod element_point_mass;
+mod element_shells;
 mod plate_benchmarks;
