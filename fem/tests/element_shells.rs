@@ -88,9 +88,14 @@ fn roof(n: usize, triangles: bool, bending: QuadBending) -> f64 {
     }
     let free: Vec<usize> = (0..nd).filter(|&d| !fixed[d]).collect();
     let s: Vec<f64> = free.iter().map(|&d| 1.0 / k[(d, d)].sqrt()).collect();
-    let kff = DMatrix::from_fn(free.len(), free.len(), |a, b| k[(free[a], free[b])] * s[a] * s[b]);
+    let kff = DMatrix::from_fn(free.len(), free.len(), |a, b| {
+        k[(free[a], free[b])] * s[a] * s[b]
+    });
     let ff = DVector::from_fn(free.len(), |a, _| f[free[a]] * s[a]);
-    let y = kff.cholesky().expect("roof stiffness must be positive definite").solve(&ff);
+    let y = kff
+        .cholesky()
+        .expect("roof stiffness must be positive definite")
+        .solve(&ff);
     let tip = 6 * id(n, n) + 2;
     let a = free.iter().position(|&d| d == tip).unwrap();
     -y[a] * s[a]
@@ -111,7 +116,118 @@ fn scordelis_lo_roof() {
             w[1] / reference,
             w[2] / reference
         );
-        assert!((w[2] / reference - 1.0).abs() < 0.03, "{label}: 16x16 ratio {}", w[2] / reference);
-        assert!((w[2] - reference).abs() < (w[0] - reference).abs(), "{label}: no convergence");
+        assert!(
+            (w[2] / reference - 1.0).abs() < 0.03,
+            "{label}: 16x16 ratio {}",
+            w[2] / reference
+        );
+        assert!(
+            (w[2] - reference).abs() < (w[0] - reference).abs(),
+            "{label}: no convergence"
+        );
     }
+}
+
+/// Pinched hemisphere with an 18° hole (MacNeal & Harder 1985, test 6): R = 10,
+/// t = 0.04, E = 6.825e7, ν = 0.3, two inward and two outward radial loads of 2 at the
+/// equator; radial displacement under the load 0.094 (MacNeal–Harder reference; the
+/// converged shell-theory value quoted by later authors is 0.0924). Quarter model with
+/// symmetry planes x = 0 and y = 0; one uz fixed to remove the axial rigid motion.
+fn hemisphere(n: usize, opts: ShellOptions) -> f64 {
+    let r = 10.0;
+    let sec = ShellSection::new(
+        0.04,
+        Material {
+            youngs_modulus: 6.825e7,
+            poisson_ratio: 0.3,
+            density: 1.0,
+        },
+    );
+    let nn = n + 1;
+    let id = |i: usize, j: usize| j * nn + i;
+    // i: longitude θ ∈ [0, 90°], j: latitude φ ∈ [0, 72°]
+    let pos = |k: usize| {
+        let (i, j) = (k % nn, k / nn);
+        let th = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
+        let ph = 72f64.to_radians() * j as f64 / n as f64;
+        Point3::new(
+            r * ph.cos() * th.cos(),
+            r * ph.cos() * th.sin(),
+            r * ph.sin(),
+        )
+    };
+    let nd = 6 * nn * nn;
+    let mut k = DMatrix::<f64>::zeros(nd, nd);
+    for j in 0..n {
+        for i in 0..n {
+            let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+            let ke = ShellQuad::with_options(q.map(pos), sec, opts)
+                .unwrap()
+                .stiffness();
+            for (a, &na) in q.iter().enumerate() {
+                for (b, &nb) in q.iter().enumerate() {
+                    for p in 0..6 {
+                        for c in 0..6 {
+                            k[(6 * na + p, 6 * nb + c)] += ke[(6 * a + p, 6 * b + c)];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut f = DVector::<f64>::zeros(nd);
+    f[6 * id(0, 0)] = 1.0; // +x at θ = 0 (half of 2 on the symmetry plane)
+    f[6 * id(n, 0) + 1] = -1.0; // −y at θ = 90°
+    let mut fixed = vec![false; nd];
+    for kk in 0..nn * nn {
+        let i = kk % nn;
+        let o = 6 * kk;
+        if i == 0 {
+            // plane y = 0
+            fixed[o + 1] = true;
+            fixed[o + 3] = true;
+            fixed[o + 5] = true;
+        }
+        if i == n {
+            // plane x = 0
+            fixed[o] = true;
+            fixed[o + 4] = true;
+            fixed[o + 5] = true;
+        }
+    }
+    fixed[6 * id(0, n) + 2] = true;
+    let free: Vec<usize> = (0..nd).filter(|&d| !fixed[d]).collect();
+    let s: Vec<f64> = free.iter().map(|&d| 1.0 / k[(d, d)].sqrt()).collect();
+    let kff = DMatrix::from_fn(free.len(), free.len(), |a, b| {
+        k[(free[a], free[b])] * s[a] * s[b]
+    });
+    let ff = DVector::from_fn(free.len(), |a, _| f[free[a]] * s[a]);
+    let y = kff
+        .cholesky()
+        .expect("hemisphere stiffness must be positive definite")
+        .solve(&ff);
+    let d = 6 * id(0, 0);
+    let a = free.iter().position(|&x| x == d).unwrap();
+    y[a] * s[a]
+}
+
+#[test]
+fn pinched_hemisphere() {
+    let reference = 0.094;
+    let w: Vec<f64> = [4, 8, 16]
+        .iter()
+        .map(|&n| hemisphere(n, ShellOptions::default()))
+        .collect();
+    eprintln!(
+        "Pinched hemisphere: u/u_ref 4x4 {:.4}, 8x8 {:.4}, 16x16 {:.4}",
+        w[0] / reference,
+        w[1] / reference,
+        w[2] / reference
+    );
+    assert!(w[1] / reference > 0.9, "8x8 ratio {}", w[1] / reference);
+    assert!(
+        (w[2] / reference - 1.0).abs() < 0.03,
+        "16x16 ratio {}",
+        w[2] / reference
+    );
 }

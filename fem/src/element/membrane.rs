@@ -22,13 +22,20 @@
 //! at the centre, scaled by `det J₀ / det J` (Taylor, Beresford & Wilson, IJNME 10
 //! (1976) 1211–1219, the QM6 correction), so ∫ B_α dA = 0 and the element passes the
 //! patch test; they are condensed statically,
-//! `K = K_dd − K_dα K_αα⁻¹ K_αd`. Integration with 3 × 3 Gauss points: the Allman
-//! terms make the strain quadratic, and with 2 × 2 points a θz hourglass
-//! `θ = (1, −1, 1, −1)` combined with a uniform stretch has zero strain at every
-//! Gauss point (a spurious zero-energy mode, found by counting eigenvalues); with
-//! 3 × 3 points a free element has exactly three zero-energy modes (two
-//! translations, one in-plane rotation with `θ = ω`). The constant-strain patch test
-//! is unaffected (the Allman terms vanish for a linear field).
+//! `K = K_dd − K_dα K_αα⁻¹ K_αd`.
+//!
+//! Integration: 2 × 2 Gauss points plus a drilling hourglass stabilisation. With
+//! 2 × 2 points alone, a θz hourglass `θ ∝ (1, −1, 1, −1)` combined with a uniform
+//! stretch has zero strain at every Gauss point and `ω = θ` (a spurious zero-energy
+//! mode, found by counting eigenvalues). Exact 3 × 3 integration removes it but locks
+//! curved facet meshes (pinched hemisphere, 8 × 8 quarter: 0.66 of the reference
+//! against 0.94 with the scheme below), because inextensional bending of a faceted
+//! shell needs exactly this θz pattern to be soft. So the mode gets a small stiffness
+//! only: `K_θθ += β γ t A γ_h γ_hᵀ / |γ_h|²`, β = [`HOURGLASS_FACTOR`], with the
+//! Flanagan–Belytschko hourglass vector `γ_h`, which is orthogonal to constant and
+//! linear nodal fields on any quadrilateral, so rigid rotations and the patch test
+//! are untouched. A free element then has exactly three membrane zero-energy modes
+//! (two translations, one in-plane rotation with `θ = ω`).
 //!
 //! # Triangle: Allman triangle + Hughes–Brezzi drilling
 //!
@@ -46,7 +53,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector};
 
-use super::quadrature::{GAUSS3, Jacobian, TRI3, bilinear, quad_jacobian, tri_gradients};
+use super::quadrature::{GAUSS2, Jacobian, TRI3, bilinear, quad_jacobian, tri_gradients};
 
 /// Membrane B matrices at one point of a quadrilateral.
 pub(crate) struct QuadMembranePoint {
@@ -180,6 +187,25 @@ pub(crate) fn quad_point(
     }
 }
 
+/// Stabilisation factor β of the drilling hourglass term (dimensionless).
+pub(crate) const HOURGLASS_FACTOR: f64 = 1e-3;
+
+/// Flanagan–Belytschko hourglass vector (IJNME 17 (1981) 679–706)
+/// `γᵢ = ¼ [hᵢ − (h·x) b_x,i − (h·y) b_y,i]`, `h = (1, −1, 1, −1)`, `b = ∂N/∂(x, y)` at
+/// the centre: orthogonal to constant and linear nodal fields on any quadrilateral.
+pub(crate) fn theta_hourglass(xy: &[[f64; 2]; 4], jac0: &Jacobian) -> [f64; 4] {
+    let h = [1.0, -1.0, 1.0, -1.0];
+    let (_, dxi, deta) = bilinear(0.0, 0.0);
+    let mut b = [[0.0; 2]; 4];
+    for i in 0..4 {
+        let (x, y) = jac0.physical(dxi[i], deta[i]);
+        b[i] = [x, y];
+    }
+    let hx: f64 = (0..4).map(|i| h[i] * xy[i][0]).sum();
+    let hy: f64 = (0..4).map(|i| h[i] * xy[i][1]).sum();
+    std::array::from_fn(|i| 0.25 * (h[i] - hx * b[i][0] - hy * b[i][1]))
+}
+
 /// Jacobian at the element centre (ξ = η = 0), used by the incompatible modes.
 pub(crate) fn centre_jacobian(xy: &[[f64; 2]; 4]) -> Jacobian {
     let (_, d0xi, d0eta) = bilinear(0.0, 0.0);
@@ -200,8 +226,8 @@ pub(crate) fn quad_stiffness(
     dp[(3, 3)] = gamma_t;
     // plain row-major arrays: the 16 × 16 rank-4 update vectorizes well
     let mut kf = [[0.0f64; 16]; 16];
-    for &(xi, wx) in &GAUSS3 {
-        for &(eta, we) in &GAUSS3 {
+    for &(xi, wx) in &GAUSS2 {
+        for &(eta, we) in &GAUSS2 {
             let p = quad_point(xy, &jac0, xi, eta);
             let mut e = [[0.0f64; 16]; 4];
             for c in 0..12 {
@@ -246,7 +272,17 @@ pub(crate) fn quad_stiffness(
         .map(|c| c.inverse())
         .unwrap_or_else(SMatrix::<f64, 4, 4>::zeros);
     let recovery = -(kaa_inv * kda.transpose());
-    let k = kdd + kda * recovery;
+    let mut k = kdd + kda * recovery;
+    // drilling hourglass stabilisation (see the module docs)
+    let gh = theta_hourglass(xy, &jac0);
+    let gg: f64 = gh.iter().map(|g| g * g).sum();
+    let area = 4.0 * jac0.det;
+    let ks = HOURGLASS_FACTOR * gamma_t * area / gg;
+    for i in 0..4 {
+        for j in 0..4 {
+            k[(3 * i + 2, 3 * j + 2)] += ks * gh[i] * gh[j];
+        }
+    }
     let k = (k + k.transpose()) * 0.5;
     (k, recovery)
 }

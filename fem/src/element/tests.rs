@@ -77,7 +77,7 @@ fn quadrature_rules_are_exact() {
 /// Regression: with 2 × 2 Gauss points the Allman-type quadrilateral membrane had a
 /// fourth zero-energy mode (a θz hourglass θ = (1, −1, 1, −1) with a uniform stretch,
 /// whose quadratic strain vanishes at the 2 × 2 points); found by counting the
-/// eigenvalues of a free element. 3 × 3 Gauss points remove it.
+/// eigenvalues of a free element. The hourglass stabilisation removes it.
 #[test]
 fn membrane_and_bending_parts_each_have_three_zero_modes() {
     for xy in [
@@ -99,7 +99,7 @@ fn membrane_and_bending_parts_each_have_three_zero_modes() {
                 .filter(|v| v.abs() >= 1e-10)
                 .fold(f64::INFINITY, |a, &b| a.min(b));
             assert_eq!(zeros, 3, "{name}: {ev:?}");
-            assert!(min_nonzero > 1e-3, "{name}: {ev:?}");
+            assert!(min_nonzero > 1e-6, "{name}: {ev:?}");
         }
     }
 }
