@@ -5,5 +5,6 @@ mod element_common;
 mod element_invariants;
 mod element_patch;
 mod element_point_mass;
+mod element_properties;
 mod element_shells;
 mod plate_benchmarks;
