@@ -1,1 +1,11 @@
+//! Integration tests of the `fem` crate (one test binary).
+
+mod element_beams;
+mod element_common;
+mod element_invariants;
+mod element_patch;
+mod element_point_mass;
+mod element_properties;
+mod element_shells;
 mod msh;
+mod plate_benchmarks;
