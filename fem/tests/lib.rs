@@ -1,1 +1,3 @@
+//! Integration tests of the `fem` crate (one test binary).
 
+mod eigen;

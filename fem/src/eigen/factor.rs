@@ -1,0 +1,580 @@
+//! Sparse factorisation of the shifted matrix `A = K − σM` with symbolic reuse and inertia.
+//!
+//! * **Symbolic phase, once** ([`ShiftedSymbolic::new`]): the union of the lower-triangle
+//!   patterns of `K` and `M`, a fill-reducing ordering (faer's AMD, the identity, or a custom
+//!   permutation such as a METIS nested dissection computed by the caller) and faer's supernodal
+//!   symbolic Cholesky (`factorize_symbolic_cholesky`, supernodal forced so the pivots can be read
+//!   from the diagonal blocks).
+//! * **Numeric phase, per shift** ([`ShiftedSymbolic::factor`]): `A` is refilled by an argsort
+//!   (no pattern work) and factored by faer's supernodal `LLᵀ` (positive definite), `LDLᵀ`
+//!   (no pivoting) or intranodal Bunch–Kaufman `LBLᵀ` (pivoting inside supernodes), each with an
+//!   explicit `MemBuffer`.
+//! * **Inertia**: by Sylvester's law of inertia, `A = P L D Lᵀ Pᵀ` has as many negative
+//!   eigenvalues as `D` has negative pivots (for a `2×2` block of `LBLᵀ`: from its determinant and
+//!   trace). For `A = K − σM` with `M` positive definite this is the number of eigenvalues of
+//!   `Kφ = λMφ` below `σ` (the Sturm sequence count; Bathe, *Finite Element Procedures*, §11.4.3).
+//! * **Singular shifts**: faer's `LDLᵀ` only reports an exactly zero or non-finite pivot
+//!   (`LdltError::ZeroPivot`), and `LLᵀ` a non-positive one (`LltError::NonPositivePivot`), both
+//!   with the index in the permuted order. A mechanism in floating point gives a *tiny* pivot
+//!   instead, so every pivot `d_j` is also compared with the diagonal entry `a_jj` it came from:
+//!   `|d_j| ≤ pivot_tolerance · max(|a_jj|, ε·max_i |a_ii|)` is reported as
+//!   [`EigenError::SingularMatrix`] naming the original DOF `P[j]`.
+
+use std::time::{Duration, Instant};
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::{LdltError, LdltRegularization};
+use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::perm::PermRef;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, IntranodeLbltRef, LdltRef, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par, Side};
+
+use super::EigenError;
+
+/// Fill-reducing ordering used by the symbolic analysis.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Ordering {
+    /// faer's approximate minimum degree ordering (the default).
+    #[default]
+    Amd,
+    /// No reordering (for tests and already-ordered matrices).
+    Identity,
+    /// A caller-supplied permutation `fwd`: new position `i` holds original DOF `fwd[i]`
+    /// (for example a nested-dissection ordering of the node graph expanded to DOFs).
+    Custom(Vec<usize>),
+}
+
+/// Which numeric factorisation of `A = K − σM` to compute.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FactorKind {
+    /// `A = L Lᵀ`; fails with [`EigenError::NotPositiveDefinite`] if `A` is not positive definite.
+    Llt,
+    /// `A = L D Lᵀ` without pivoting; fine for mildly indefinite shifts, unstable in the worst case.
+    Ldlt,
+    /// `A = L B Lᵀ` with Bunch–Kaufman pivoting inside each supernode (`B` has 1×1 and 2×2 blocks).
+    Lblt,
+}
+
+/// Inertia of a symmetric matrix: numbers of negative, zero and positive eigenvalues.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct Inertia {
+    /// Number of negative pivots (eigenvalues of `Kφ = λMφ` below σ).
+    pub negative: usize,
+    /// Number of exactly zero pivots.
+    pub zero: usize,
+    /// Number of positive pivots.
+    pub positive: usize,
+}
+
+/// Symbolic analysis of `K − σM`, computed once and reused for every shift.
+#[derive(Debug)]
+pub struct ShiftedSymbolic {
+    n: usize,
+    pattern: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    nnz_k: usize,
+    symbolic: SymbolicCholesky<usize>,
+    perm_fwd: Vec<usize>,
+    nnz_l: usize,
+    flops: f64,
+    n_supernodes: usize,
+    time: Duration,
+}
+
+fn check_lower(a: SparseColMatRef<'_, usize, f64>, name: &'static str) -> Result<(), EigenError> {
+    let s = a.symbolic();
+    for j in 0..a.ncols() {
+        for &i in &s.row_idx()[s.col_range(j)] {
+            if i < j {
+                return Err(EigenError::NotLowerTriangular {
+                    matrix: name,
+                    row: i,
+                    col: j,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn lower_pairs(a: SparseColMatRef<'_, usize, f64>, out: &mut Vec<Pair<usize, usize>>) {
+    let s = a.symbolic();
+    for j in 0..a.ncols() {
+        for &i in &s.row_idx()[s.col_range(j)] {
+            out.push(Pair::new(i, j));
+        }
+    }
+}
+
+fn lower_values(a: SparseColMatRef<'_, usize, f64>, scale: f64, out: &mut Vec<f64>) {
+    let s = a.symbolic();
+    for j in 0..a.ncols() {
+        for &v in &a.val()[s.col_range(j)] {
+            out.push(scale * v);
+        }
+    }
+}
+
+/// Checks that `K` and `M` are square, of one size and lower triangular.
+pub(crate) fn check_pencil(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+) -> Result<usize, EigenError> {
+    let n = k.nrows();
+    if k.ncols() != n || m.nrows() != n || m.ncols() != n {
+        return Err(EigenError::DimensionMismatch {
+            k: (k.nrows(), k.ncols()),
+            m: (m.nrows(), m.ncols()),
+        });
+    }
+    check_lower(k, "K")?;
+    check_lower(m, "M")?;
+    Ok(n)
+}
+
+impl ShiftedSymbolic {
+    /// Union pattern of `K` and `M` (lower triangles), fill-reducing ordering and supernodal
+    /// symbolic Cholesky.
+    ///
+    /// # Errors
+    /// [`EigenError::DimensionMismatch`], [`EigenError::NotLowerTriangular`],
+    /// [`EigenError::InvalidParameter`] for a custom ordering that is not a permutation of `0..n`,
+    /// [`EigenError::Factorization`] if faer's symbolic analysis fails (out of memory).
+    pub fn new(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        ordering: &Ordering,
+    ) -> Result<Self, EigenError> {
+        let t0 = Instant::now();
+        let n = check_pencil(k, m)?;
+        let mut pairs = Vec::with_capacity(k.compute_nnz() + m.compute_nnz());
+        lower_pairs(k, &mut pairs);
+        let nnz_k = pairs.len();
+        lower_pairs(m, &mut pairs);
+        let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+            .map_err(|e| EigenError::Factorization(format!("pattern of K − σM: {e:?}")))?;
+        let mut inv = Vec::new();
+        // faer 0.24's supernodal path mishandles `SymmetricOrdering::Identity` with a lower
+        // triangle (index panic in the numeric phase), so the identity goes in as a custom order.
+        let ident;
+        let ordering = match ordering {
+            Ordering::Identity => {
+                ident = Ordering::Custom((0..n).collect());
+                &ident
+            }
+            o => o,
+        };
+        let fwd_custom = match ordering {
+            Ordering::Custom(fwd) => {
+                if fwd.len() != n {
+                    return Err(EigenError::InvalidParameter {
+                        name: "ordering",
+                        reason: format!(
+                            "custom permutation has length {}, expected {n}",
+                            fwd.len()
+                        ),
+                    });
+                }
+                inv = vec![usize::MAX; n];
+                for (i, &f) in fwd.iter().enumerate() {
+                    if f >= n || inv[f] != usize::MAX {
+                        return Err(EigenError::InvalidParameter {
+                            name: "ordering",
+                            reason: format!(
+                                "custom permutation is not a permutation of 0..{n} (entry {i} = {f})"
+                            ),
+                        });
+                    }
+                    inv[f] = i;
+                }
+                Some(fwd.as_slice())
+            }
+            _ => None,
+        };
+        let ord = match (ordering, fwd_custom) {
+            (_, Some(fwd)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, &inv, n)),
+            _ => SymmetricOrdering::Amd,
+        };
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, ord, params)
+            .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky: {e:?}")))?;
+        let perm_fwd = match symbolic.perm() {
+            Some(p) => p.arrays().0.to_vec(),
+            None => (0..n).collect(),
+        };
+        let (nnz_l, flops, n_supernodes) = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let begin = s.supernode_begin();
+                let end = s.supernode_end();
+                let pat = s.nnz_per_super();
+                let mut nnz = 0usize;
+                let mut flops = 0.0f64;
+                for sn in 0..s.n_supernodes() {
+                    let nc = end[sn] - begin[sn];
+                    let nr = nc + pat[sn];
+                    for jl in 0..nc {
+                        let cnt = (nr - jl) as f64;
+                        nnz += nr - jl;
+                        flops += cnt * cnt;
+                    }
+                }
+                (nnz, flops, s.n_supernodes())
+            }
+            SymbolicCholeskyRaw::Simplicial(s) => (s.len_val(), f64::NAN, 0),
+        };
+        Ok(Self {
+            n,
+            pattern,
+            argsort,
+            nnz_k,
+            symbolic,
+            perm_fwd,
+            nnz_l,
+            flops,
+            n_supernodes,
+            time: t0.elapsed(),
+        })
+    }
+
+    /// Dimension `n`.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Non-zeros of the factor `L` (lower triangle including the diagonal).
+    pub fn nnz_l(&self) -> usize {
+        self.nnz_l
+    }
+    /// Floating-point operations of one numeric `LLᵀ`, `Σ_j c_j²` with `c_j` the column counts
+    /// of `L` (George & Liu, 1981, §2.2; one multiply-add counted as two).
+    pub fn flops(&self) -> f64 {
+        self.flops
+    }
+    /// Number of supernodes.
+    pub fn n_supernodes(&self) -> usize {
+        self.n_supernodes
+    }
+    /// Wall time of the symbolic analysis (pattern union, ordering, symbolic Cholesky).
+    pub fn time(&self) -> Duration {
+        self.time
+    }
+    /// The fill-reducing permutation: new position `i` holds original DOF `perm()[i]`.
+    pub fn perm(&self) -> &[usize] {
+        &self.perm_fwd
+    }
+    /// Non-zeros of the lower triangle of `K − σM` (union pattern).
+    pub fn nnz_a(&self) -> usize {
+        self.pattern.compute_nnz()
+    }
+
+    /// The lower triangle of `K − σM` on the union pattern (duplicates summed by argsort).
+    ///
+    /// # Errors
+    /// [`EigenError::DimensionMismatch`] if `K`/`M` are not those of the analysis.
+    pub fn assemble(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        sigma: f64,
+    ) -> Result<SparseColMat<usize, f64>, EigenError> {
+        if k.nrows() != self.n || m.nrows() != self.n || k.compute_nnz() != self.nnz_k {
+            return Err(EigenError::DimensionMismatch {
+                k: (k.nrows(), k.ncols()),
+                m: (m.nrows(), m.ncols()),
+            });
+        }
+        let mut vals = Vec::with_capacity(k.compute_nnz() + m.compute_nnz());
+        lower_values(k, 1.0, &mut vals);
+        lower_values(m, -sigma, &mut vals);
+        SparseColMat::new_from_argsort(self.pattern.clone(), &self.argsort, &vals)
+            .map_err(|e| EigenError::Factorization(format!("refill of K − σM: {e:?}")))
+    }
+
+    /// Numeric factorisation of `K − σM`, reusing this symbolic analysis.
+    ///
+    /// # Errors
+    /// * [`EigenError::SingularMatrix`] for a zero or tiny pivot (see the module docs), naming
+    ///   the original DOF;
+    /// * [`EigenError::NotPositiveDefinite`] for [`FactorKind::Llt`] on an indefinite matrix.
+    pub fn factor(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        sigma: f64,
+        kind: FactorKind,
+        pivot_tolerance: f64,
+        par: Par,
+    ) -> Result<ShiftedFactor<'_>, EigenError> {
+        let t0 = Instant::now();
+        let a = self.assemble(k, m, sigma)?;
+        let n = self.n;
+        // diagonal of A in permuted order, for the pivot-ratio test
+        let mut diag = vec![0.0f64; n];
+        {
+            let s = a.symbolic();
+            for j in 0..n {
+                for p in s.col_range(j) {
+                    if s.row_idx()[p] == j {
+                        diag[j] += a.val()[p];
+                    }
+                }
+            }
+        }
+        let max_diag = diag.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        let sym = &self.symbolic;
+        let mut req = vec![
+            sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+            sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+        ];
+        if kind == FactorKind::Lblt {
+            req.push(sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()));
+        }
+        let mut mem = MemBuffer::try_new(StackReq::any_of(&req)).map_err(|_| {
+            EigenError::Factorization("out of memory for the numeric factorisation".into())
+        })?;
+        let stack = MemStack::new(&mut mem);
+        let mut values = vec![0.0f64; sym.len_val()];
+        let mut lblt = None;
+        let fwd = &self.perm_fwd;
+        match kind {
+            FactorKind::Llt => {
+                let res = sym.factorize_numeric_llt::<f64>(
+                    &mut values,
+                    a.as_ref(),
+                    Side::Lower,
+                    LltRegularization::default(),
+                    par,
+                    stack,
+                    Default::default(),
+                );
+                if let Err(LltError::NonPositivePivot { index }) = res {
+                    let dof = fwd[index.min(n - 1)];
+                    return Err(EigenError::NotPositiveDefinite { dof, shift: sigma });
+                }
+            }
+            FactorKind::Ldlt => {
+                let res = sym.factorize_numeric_ldlt::<f64>(
+                    &mut values,
+                    a.as_ref(),
+                    Side::Lower,
+                    LdltRegularization::default(),
+                    par,
+                    stack,
+                    Default::default(),
+                );
+                if let Err(LdltError::ZeroPivot { index }) = res {
+                    let dof = fwd[index.min(n - 1)];
+                    return Err(EigenError::SingularMatrix {
+                        dof,
+                        shift: sigma,
+                        pivot: 0.0,
+                    });
+                }
+            }
+            FactorKind::Lblt => {
+                let mut subdiag = vec![0.0f64; n];
+                let mut pf = vec![0usize; n];
+                let mut pi = vec![0usize; n];
+                let _ = sym.factorize_numeric_intranode_lblt::<f64>(
+                    &mut values,
+                    &mut subdiag,
+                    &mut pf,
+                    &mut pi,
+                    a.as_ref(),
+                    Side::Lower,
+                    par,
+                    stack,
+                    Default::default(),
+                );
+                lblt = Some(Lblt {
+                    subdiag,
+                    perm_fwd: pf,
+                    perm_inv: pi,
+                });
+            }
+        }
+        let mut f = ShiftedFactor {
+            sym: self,
+            sigma,
+            kind,
+            values,
+            lblt,
+            inertia: Inertia::default(),
+            min_pivot_ratio: f64::INFINITY,
+            min_pivot_dof: 0,
+            time: Duration::ZERO,
+        };
+        f.scan_pivots(&diag, max_diag, pivot_tolerance)?;
+        f.time = t0.elapsed();
+        Ok(f)
+    }
+}
+
+#[derive(Debug)]
+struct Lblt {
+    subdiag: Vec<f64>,
+    perm_fwd: Vec<usize>,
+    perm_inv: Vec<usize>,
+}
+
+/// A numeric factorisation of `K − σM` (borrows its [`ShiftedSymbolic`]).
+#[derive(Debug)]
+pub struct ShiftedFactor<'a> {
+    sym: &'a ShiftedSymbolic,
+    sigma: f64,
+    kind: FactorKind,
+    values: Vec<f64>,
+    lblt: Option<Lblt>,
+    inertia: Inertia,
+    min_pivot_ratio: f64,
+    min_pivot_dof: usize,
+    time: Duration,
+}
+
+impl ShiftedFactor<'_> {
+    /// The shift σ of this factorisation.
+    pub fn shift(&self) -> f64 {
+        self.sigma
+    }
+    /// The kind of factorisation.
+    pub fn kind(&self) -> FactorKind {
+        self.kind
+    }
+    /// Inertia of `K − σM`; `negative` is the Sturm count (eigenvalues below σ).
+    pub fn inertia(&self) -> Inertia {
+        self.inertia
+    }
+    /// Smallest pivot ratio `|d_j| / |a_jj|` seen and the original DOF where it occurred.
+    pub fn min_pivot_ratio(&self) -> (f64, usize) {
+        (self.min_pivot_ratio, self.min_pivot_dof)
+    }
+    /// Wall time of the numeric factorisation (refill included).
+    pub fn time(&self) -> Duration {
+        self.time
+    }
+
+    fn scan_pivots(&mut self, diag: &[f64], max_diag: f64, tol: f64) -> Result<(), EigenError> {
+        let SymbolicCholeskyRaw::Supernodal(s) = self.sym.symbolic.raw() else {
+            return Err(EigenError::Factorization(
+                "expected a supernodal factor".into(),
+            ));
+        };
+        let fwd = &self.sym.perm_fwd;
+        let begin = s.supernode_begin();
+        let end = s.supernode_end();
+        let pat = s.nnz_per_super();
+        let cpv = s.col_ptr_for_val();
+        let floor = f64::EPSILON * max_diag;
+        let mut inertia = Inertia::default();
+        let mut worst = (f64::INFINITY, 0usize, 0.0f64);
+        let count = |p: f64, inertia: &mut Inertia| {
+            if p < 0.0 {
+                inertia.negative += 1;
+            } else if p > 0.0 {
+                inertia.positive += 1;
+            } else {
+                inertia.zero += 1;
+            }
+        };
+        for sn in 0..s.n_supernodes() {
+            let (b, e) = (begin[sn], end[sn]);
+            let nc = e - b;
+            let nr = nc + pat[sn];
+            let base = cpv[sn];
+            let d = |jl: usize| self.values[base + jl * nr + jl];
+            let mut jl = 0;
+            while jl < nc {
+                let j = b + jl;
+                match (&self.kind, &self.lblt) {
+                    (FactorKind::Lblt, Some(lb)) if lb.subdiag[j] != 0.0 && jl + 1 < nc => {
+                        // 2×2 block [a s; s c]: eigenvalue signs from det and trace
+                        let (a, c, sd) = (d(jl), d(jl + 1), lb.subdiag[j]);
+                        let det = a * c - sd * sd;
+                        let tr = a + c;
+                        let half = 0.5 * tr;
+                        let disc = (0.25 * (a - c) * (a - c) + sd * sd).sqrt();
+                        let (e1, e2) = (half - disc, half + disc);
+                        if det < 0.0 {
+                            inertia.negative += 1;
+                            inertia.positive += 1;
+                        } else {
+                            count(e1, &mut inertia);
+                            count(e2, &mut inertia);
+                        }
+                        for (q, ev) in [(jl, e1), (jl + 1, e2)] {
+                            let orig = fwd[b + lb.perm_fwd[b + q] - b];
+                            let r = ev.abs() / diag[orig].abs().max(floor).max(f64::MIN_POSITIVE);
+                            if r < worst.0 {
+                                worst = (r, orig, ev);
+                            }
+                        }
+                        jl += 2;
+                    }
+                    _ => {
+                        let raw = d(jl);
+                        let p = if self.kind == FactorKind::Llt {
+                            raw * raw
+                        } else {
+                            raw
+                        };
+                        count(p, &mut inertia);
+                        let orig = match &self.lblt {
+                            Some(lb) => fwd[lb.perm_fwd[j]],
+                            None => fwd[j],
+                        };
+                        let r = p.abs() / diag[orig].abs().max(floor).max(f64::MIN_POSITIVE);
+                        if r < worst.0 || !p.is_finite() {
+                            worst = (if p.is_finite() { r } else { 0.0 }, orig, p);
+                        }
+                        jl += 1;
+                    }
+                }
+            }
+        }
+        self.inertia = inertia;
+        self.min_pivot_ratio = worst.0;
+        self.min_pivot_dof = worst.1;
+        if worst.0 <= tol || inertia.zero > 0 {
+            return Err(EigenError::SingularMatrix {
+                dof: worst.1,
+                shift: self.sigma,
+                pivot: worst.2,
+            });
+        }
+        Ok(())
+    }
+
+    /// Scratch needed by [`Self::solve_in_place`] for `k` right-hand sides.
+    fn solve_scratch(&self, k: usize, par: Par) -> StackReq {
+        self.sym.symbolic.solve_in_place_scratch::<f64>(k, par)
+    }
+
+    /// Overwrites `rhs` (`n × k`) with `(K − σM)⁻¹ rhs`; all columns in one pass over `L`.
+    pub fn solve_in_place(&self, rhs: MatMut<'_, f64>, par: Par) {
+        let mut mem = MemBuffer::new(self.solve_scratch(rhs.ncols(), par));
+        let stack = MemStack::new(&mut mem);
+        let sym = &self.sym.symbolic;
+        match (&self.kind, &self.lblt) {
+            (FactorKind::Llt, _) => {
+                LltRef::new(sym, &self.values).solve_in_place_with_conj(Conj::No, rhs, par, stack)
+            }
+            (FactorKind::Lblt, Some(lb)) => {
+                let perm = PermRef::new_checked(&lb.perm_fwd, &lb.perm_inv, self.sym.n);
+                IntranodeLbltRef::new(sym, &self.values, &lb.subdiag, perm)
+                    .solve_in_place_with_conj(Conj::No, rhs, par, stack)
+            }
+            _ => {
+                LdltRef::new(sym, &self.values).solve_in_place_with_conj(Conj::No, rhs, par, stack)
+            }
+        }
+    }
+}

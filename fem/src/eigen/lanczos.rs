@@ -1,0 +1,577 @@
+//! Shift-invert block Lanczos in the `M` inner product with thick restarts and a Sturm check.
+//!
+//! **Spectral transformation** (Ericsson & Ruhe, *Math. Comp.* 35 (1980) 1251): with
+//! `A = K − σM`, the operator `Op = A⁻¹M` is self-adjoint in `⟨x, y⟩_M = xᵀMy` and
+//! `Kφ = λMφ ⇔ Op φ = θ φ` with `θ = 1/(λ − σ)`; the eigenvalues nearest σ become the largest
+//! `|θ|` and converge first.
+//!
+//! **Block Lanczos with full reorthogonalisation** (Grimes, Lewis & Simon, 1994): an
+//! `M`-orthonormal basis `V = [V₀ V₁ …]` of blocks of `b` columns, with `W = MV` stored, satisfies
+//! `Op V_m = V_m T_m + V_{m+1} B_m E_mᵀ`, `T_m = V_mᵀ M Op V_m = W_mᵀ A⁻¹ W_m`. Each step solves
+//! `U = A⁻¹ W_j` (b right-hand sides, one pass over the factor), orthogonalises `U` against all
+//! of `V` twice (classical Gram–Schmidt, "twice is enough", Giraud et al. 2005), whose
+//! coefficients are the new column block of `T`, and `M`-orthonormalises the rest by modified
+//! Gram–Schmidt, whose triangle is `B_m`. A rank-deficient block (an invariant subspace) is
+//! refilled with random vectors orthogonal to `V`.
+//!
+//! **Thick restart** (Krylov–Schur; Stewart 2001, Wu & Simon 2000): with `T_m = YΘYᵀ`, a Ritz
+//! pair `(θ_i, V_m y_i)` has residual `‖Op x − θx‖_M = ‖B_m E_mᵀ y_i‖`; it is converged when
+//! that is `≤ tol·|θ_i|`. On restart the wanted Ritz vectors `V_m Y_k` are kept with
+//! `T = diag(Θ_k)` and the coupling `B_m E_mᵀ Y_k` to the last block, which is carried over.
+//!
+//! **Completion**: the Ritz values are ranked by `|θ|`; the leading run of converged ones must
+//! contain every eigenvalue below σ (the inertia of the first factorisation), `n_modes` elastic
+//! ones (`|λ| > rigid_tolerance·s`), any eigenvalues clustered with the last of them, and one
+//! more (a guard). The reported pairs get Rayleigh quotients `λ = φᵀKφ` and their true relative
+//! residuals are checked against `residual_target`; if one misses, the tolerance is tightened
+//! 100× and the iteration goes on. Finally `K − σ_c M` is factored at `σ_c` halfway between the
+//! highest reported eigenvalue and the guard, and its negative pivot count must equal the
+//! number reported.
+
+use std::time::{Duration, Instant};
+
+use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
+use faer::sparse::SparseColMatRef;
+use faer::{Mat, MatMut, MatRef, Par, Side};
+
+use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic};
+use super::spmv::{sym_lower_matmat, sym_lower_mul};
+use super::{EigenError, EigenInfo, EigenParams, EigenSolution, residuals, spectral_scale, to_hz};
+
+/// Models with fewer DOFs than this go to the dense solver.
+const DENSE_FALLBACK_DOFS: usize = 48;
+
+/// SplitMix64 (Steele, Lea & Flood 2014): a tiny seeded generator for the start block.
+struct SplitMix(u64);
+impl SplitMix {
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Lowest eigenpairs of `K φ = λ M φ` (K, M lower triangles) by shift-invert block Lanczos,
+/// with rigid-body modes reported apart and a Sturm check; see the module docs.
+///
+/// Models with fewer than 48 DOFs are solved by [`solve_dense`](super::solve_dense).
+///
+/// # Errors
+/// Input errors ([`EigenError::DimensionMismatch`], [`EigenError::NotLowerTriangular`],
+/// [`EigenError::InvalidParameter`]), [`EigenError::SingularMatrix`] when `K − σM` is singular
+/// (e.g. σ = 0 with a mechanism), [`EigenError::NoConvergence`], [`EigenError::MissedModes`].
+pub fn solve_sparse(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+) -> Result<EigenSolution, EigenError> {
+    let n = super::factor::check_pencil(k, m)?;
+    if n < DENSE_FALLBACK_DOFS {
+        return super::solve_dense(k, m, params);
+    }
+    let sym = ShiftedSymbolic::new(k, m, &params.ordering)?;
+    solve_sparse_with_symbolic(&sym, k, m, params)
+}
+
+fn check_params(p: &EigenParams) -> Result<(), EigenError> {
+    let bad = |name, reason: &str| {
+        Err(EigenError::InvalidParameter {
+            name,
+            reason: reason.into(),
+        })
+    };
+    if p.n_modes == 0 {
+        return bad("n_modes", "at least one elastic mode must be requested");
+    }
+    if p.block_size == 0 {
+        return bad("block_size", "must be at least 1");
+    }
+    if !(p.tolerance > 0.0 && p.tolerance < 1.0) {
+        return bad("tolerance", "must lie in (0, 1)");
+    }
+    if !(p.residual_target > 0.0) {
+        return bad("residual_target", "must be positive");
+    }
+    if let Some(s) = p.shift
+        && !s.is_finite()
+    {
+        return bad("shift", "must be finite");
+    }
+    if !(p.rigid_tolerance >= 0.0 && p.cluster_tolerance >= 0.0 && p.pivot_tolerance >= 0.0) {
+        return bad("rigid_tolerance", "tolerances must be non-negative");
+    }
+    Ok(())
+}
+
+/// Factor at σ: `LLᵀ` first, the indefinite factorisation if `A` is not positive definite.
+fn factor_at<'s>(
+    sym: &'s ShiftedSymbolic,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    sigma: f64,
+    params: &EigenParams,
+    info: &mut EigenInfo,
+) -> Result<ShiftedFactor<'s>, EigenError> {
+    info.factorizations += 1;
+    let t = Instant::now();
+    let r = match sym.factor(
+        k,
+        m,
+        sigma,
+        FactorKind::Llt,
+        params.pivot_tolerance,
+        params.par,
+    ) {
+        Err(EigenError::NotPositiveDefinite { .. }) => {
+            info.factorizations += 1;
+            sym.factor(
+                k,
+                m,
+                sigma,
+                params.indefinite_factor,
+                params.pivot_tolerance,
+                params.par,
+            )
+        }
+        r => r,
+    };
+    info.factorization_time += t.elapsed();
+    r
+}
+
+/// Sturm sequence check: factors `K − σ_c M` and compares its number of negative pivots with
+/// the number of `eigenvalues` below `sigma_c`. Returns the count when they agree.
+///
+/// # Errors
+/// [`EigenError::MissedModes`] when they differ; factorisation errors.
+pub fn sturm_check(
+    sym: &ShiftedSymbolic,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    eigenvalues: &[f64],
+    sigma_c: f64,
+    params: &EigenParams,
+) -> Result<usize, EigenError> {
+    let mut info = EigenInfo::default();
+    sturm_inner(sym, k, m, eigenvalues, sigma_c, params, &mut info)
+}
+
+fn sturm_inner(
+    sym: &ShiftedSymbolic,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    eigenvalues: &[f64],
+    sigma_c: f64,
+    params: &EigenParams,
+    info: &mut EigenInfo,
+) -> Result<usize, EigenError> {
+    info.factorizations += 1;
+    let t = Instant::now();
+    let f = sym.factor(
+        k,
+        m,
+        sigma_c,
+        params.indefinite_factor,
+        params.pivot_tolerance,
+        params.par,
+    );
+    info.factorization_time += t.elapsed();
+    let expected = f?.inertia().negative;
+    let found = eigenvalues.iter().filter(|&&l| l < sigma_c).count();
+    info.sturm_count = expected;
+    info.sturm_shift = sigma_c;
+    if expected != found {
+        return Err(EigenError::MissedModes {
+            expected,
+            found,
+            shift: sigma_c,
+        });
+    }
+    Ok(expected)
+}
+
+/// Counters and the factor used by the iteration.
+struct Ctx<'a, 'f> {
+    m: SparseColMatRef<'a, usize, f64>,
+    factor: &'f ShiftedFactor<'f>,
+    par: Par,
+    solves: usize,
+    matvecs: usize,
+    solve_time: Duration,
+    rng: SplitMix,
+}
+
+impl Ctx<'_, '_> {
+    fn solve(&mut self, mut x: MatMut<'_, f64>) {
+        let t = Instant::now();
+        self.solves += x.ncols();
+        self.factor.solve_in_place(x.rb_mut(), self.par);
+        self.solve_time += t.elapsed();
+    }
+    fn mul_m(&mut self, x: MatRef<'_, f64>, out: MatMut<'_, f64>) {
+        self.matvecs += x.ncols();
+        sym_lower_matmat(self.m, x, out, self.par);
+    }
+}
+
+/// `x -= V (Wᵀ x)` twice; returns the accumulated coefficients `Wᵀ x` (p × b).
+fn project_out(
+    v: MatRef<'_, f64>,
+    w: MatRef<'_, f64>,
+    mut x: MatMut<'_, f64>,
+    par: Par,
+) -> Mat<f64> {
+    let mut h = Mat::<f64>::zeros(v.ncols(), x.ncols());
+    if v.ncols() == 0 {
+        return h;
+    }
+    for _ in 0..2 {
+        let c = w.transpose() * x.rb();
+        faer::linalg::matmul::matmul(x.rb_mut(), faer::Accum::Add, v, c.as_ref(), -1.0, par);
+        h += &c;
+    }
+    h
+}
+
+/// M-orthonormalises the columns of `u` (with `wu = M u` kept in step) by modified Gram–Schmidt
+/// (two passes), against the basis `v`/`w` too for refilled columns. Returns `R` (b × b, upper
+/// triangular) with `u_in = u_out R`; `ref_norm[c]` is the Euclidean norm of column `c` before any
+/// orthogonalisation (a column that shrinks below 1e-10 of it is deflated and refilled).
+fn m_orthonormalize(
+    ctx: &mut Ctx<'_, '_>,
+    v: MatRef<'_, f64>,
+    w: MatRef<'_, f64>,
+    u: &mut Mat<f64>,
+    wu: &mut Mat<f64>,
+    ref_norm: &[f64],
+) -> Result<Mat<f64>, EigenError> {
+    let b = u.ncols();
+    let n = u.nrows();
+    let mut r = Mat::<f64>::zeros(b, b);
+    for c in 0..b {
+        let mut refilled = false;
+        loop {
+            for _ in 0..2 {
+                for d in 0..c {
+                    let coef = wu.col(d).transpose() * u.col(c);
+                    let (ud, mut uc) = two_cols(u, d, c);
+                    uc += ud * faer::Scale(-coef);
+                    let (wd, mut wc) = two_cols(wu, d, c);
+                    wc += wd * faer::Scale(-coef);
+                    if !refilled {
+                        r[(d, c)] += coef;
+                    }
+                }
+            }
+            let nrm2 = u.col(c).transpose() * wu.col(c);
+            let enorm = u.col(c).norm_l2();
+            let ok = nrm2 > 0.0
+                && nrm2.is_finite()
+                && enorm > 1e-10 * ref_norm[c].max(f64::MIN_POSITIVE);
+            if ok {
+                let nrm = nrm2.sqrt();
+                if !refilled {
+                    r[(c, c)] = nrm;
+                }
+                let s = faer::Scale(1.0 / nrm);
+                let mut uc = u.col_mut(c);
+                uc *= s;
+                let mut wc = wu.col_mut(c);
+                wc *= s;
+                break;
+            }
+            if refilled {
+                return Err(EigenError::Factorization(
+                    "Lanczos basis exhausted: cannot extend the M-orthonormal basis (M singular?)"
+                        .into(),
+                ));
+            }
+            // deflation: refill with a random vector orthogonal to v and to u[:, ..c]
+            refilled = true;
+            if !(r[(c, c)] > 0.0) {
+                r[(c, c)] = 0.0;
+            }
+            let mut x = Mat::<f64>::from_fn(n, 1, |_, _| ctx.rng.next_f64());
+            // purify: x = A⁻¹ M x keeps the vector in range(A⁻¹M)
+            let mut mx = Mat::<f64>::zeros(n, 1);
+            ctx.mul_m(x.as_ref(), mx.as_mut());
+            x.copy_from(&mx);
+            ctx.solve(x.as_mut());
+            project_out(v, w, x.as_mut(), ctx.par);
+            ctx.mul_m(x.as_ref(), mx.as_mut());
+            u.col_mut(c).copy_from(x.col(0));
+            wu.col_mut(c).copy_from(mx.col(0));
+        }
+    }
+    Ok(r)
+}
+
+/// Column `c` mutable and column `d < c` shared.
+fn two_cols(
+    a: &mut Mat<f64>,
+    d: usize,
+    c: usize,
+) -> (faer::ColRef<'_, f64>, faer::ColMut<'_, f64>) {
+    debug_assert!(d < c);
+    let (left, right) = a.as_mut().split_at_col_mut(c);
+    (left.into_const().col(d), right.col_mut(0))
+}
+
+/// Like [`solve_sparse`] with a symbolic analysis computed by the caller (reused across calls
+/// with the same pattern, e.g. design studies).
+///
+/// # Errors
+/// As [`solve_sparse`].
+pub fn solve_sparse_with_symbolic(
+    sym: &ShiftedSymbolic,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+) -> Result<EigenSolution, EigenError> {
+    check_params(params)?;
+    let n = super::factor::check_pencil(k, m)?;
+    if n != sym.n() {
+        return Err(EigenError::DimensionMismatch {
+            k: (n, n),
+            m: (sym.n(), sym.n()),
+        });
+    }
+    let scale = spectral_scale(k, m);
+    let rigid_thr = params.rigid_tolerance * scale;
+    let sigma = params.shift.unwrap_or(-params.shift_factor * scale);
+    let mut info = EigenInfo {
+        symbolic_time: sym.time(),
+        nnz_l: sym.nnz_l(),
+        factor_flops: sym.flops(),
+        shifts: vec![sigma],
+        ..Default::default()
+    };
+    let factor = factor_at(sym, k, m, sigma, params, &mut info)?;
+    let nu_sigma = factor.inertia().negative;
+    let t_iter = Instant::now();
+
+    let b = params.block_size.min(n / 4).max(1);
+    let nev0 = params.n_modes + 7 + nu_sigma;
+    if nev0 + 2 * b > n {
+        return Err(EigenError::TooFewDofs {
+            n,
+            wanted: nev0 + 2 * b,
+        });
+    }
+    let mut mcap = params
+        .max_basis
+        .unwrap_or((2 * nev0).max(nev0 + 3 * b))
+        .max(nev0 + 2 * b);
+    mcap = mcap.div_ceil(b) * b;
+    if mcap + b > n {
+        mcap = ((n - b) / b) * b;
+    }
+    let mut ctx = Ctx {
+        m,
+        factor: &factor,
+        par: params.par,
+        solves: 0,
+        matvecs: 0,
+        solve_time: Duration::ZERO,
+        rng: SplitMix(params.seed),
+    };
+    let cols = mcap + b;
+    let mut v = Mat::<f64>::zeros(n, cols);
+    let mut w = Mat::<f64>::zeros(n, cols);
+    let mut t = Mat::<f64>::zeros(cols, cols);
+
+    // start block: purified random block A⁻¹ M R
+    {
+        let r0 = Mat::<f64>::from_fn(n, b, |_, _| ctx.rng.next_f64());
+        let mut u = Mat::<f64>::zeros(n, b);
+        ctx.mul_m(r0.as_ref(), u.as_mut());
+        ctx.solve(u.as_mut());
+        let ref_norm: Vec<f64> = (0..b).map(|c| u.col(c).norm_l2()).collect();
+        let mut wu = Mat::<f64>::zeros(n, b);
+        ctx.mul_m(u.as_ref(), wu.as_mut());
+        let empty = Mat::<f64>::zeros(n, 0);
+        m_orthonormalize(
+            &mut ctx,
+            empty.as_ref(),
+            empty.as_ref(),
+            &mut u,
+            &mut wu,
+            &ref_norm,
+        )?;
+        v.subcols_mut(0, b).copy_from(&u);
+        w.subcols_mut(0, b).copy_from(&wu);
+    }
+
+    let mut j = 0usize; // complete columns; block [j, j+b) is the residual block
+    let mut tol = params.tolerance;
+    let mut restarts = 0usize;
+    let mut worst_residual = f64::INFINITY;
+    let mut last_converged;
+    let wanted_base = params.n_modes + nu_sigma;
+    loop {
+        // ---- expand the basis to mcap complete columns ----
+        while j + b <= mcap {
+            let mut u = w.subcols(j, b).to_owned();
+            ctx.solve(u.as_mut());
+            info.iterations += 1;
+            let ref_norm: Vec<f64> = (0..b).map(|c| u.col(c).norm_l2()).collect();
+            let h = project_out(
+                v.subcols(0, j + b),
+                w.subcols(0, j + b),
+                u.as_mut(),
+                ctx.par,
+            );
+            // T[0..j+b, j..j+b] = H (the diagonal block symmetrised)
+            for c in 0..b {
+                for i in 0..j {
+                    t[(i, j + c)] = h[(i, c)];
+                    t[(j + c, i)] = h[(i, c)];
+                }
+                for i in 0..b {
+                    let s = 0.5 * (h[(j + i, c)] + h[(j + c, i)]);
+                    t[(j + i, j + c)] = s;
+                }
+            }
+            let mut wu = Mat::<f64>::zeros(n, b);
+            ctx.mul_m(u.as_ref(), wu.as_mut());
+            let r = m_orthonormalize(
+                &mut ctx,
+                v.subcols(0, j + b),
+                w.subcols(0, j + b),
+                &mut u,
+                &mut wu,
+                &ref_norm,
+            )?;
+            v.subcols_mut(j + b, b).copy_from(&u);
+            w.subcols_mut(j + b, b).copy_from(&wu);
+            for c in 0..b {
+                for i in 0..b {
+                    t[(j + b + i, j + c)] = r[(i, c)];
+                    t[(j + c, j + b + i)] = r[(i, c)];
+                }
+            }
+            j += b;
+        }
+
+        // ---- Rayleigh–Ritz on T[0..j, 0..j] ----
+        let tm = t.submatrix(0, 0, j, j).to_owned();
+        let evd = tm
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| EigenError::Factorization(format!("projected eigenproblem: {e:?}")))?;
+        let theta: Vec<f64> = (0..j).map(|i| evd.S().column_vector()[i]).collect();
+        let y = evd.U().to_owned();
+        let bfull = t.submatrix(j, 0, b, j).to_owned();
+        let by = &bfull * &y; // b × j
+        let rho: Vec<f64> = (0..j).map(|i| by.col(i).norm_l2()).collect();
+        let mut order: Vec<usize> = (0..j).collect();
+        order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs()));
+        let lam = |i: usize| sigma + 1.0 / theta[i];
+        let conv = |i: usize, tol: f64| rho[i] <= tol * theta[i].abs();
+        let lead: Vec<usize> = order
+            .iter()
+            .copied()
+            .take_while(|&i| conv(i, tol))
+            .collect();
+        last_converged = lead.len();
+        let n_neg = lead.iter().filter(|&&i| theta[i] < 0.0).count();
+        let mut sel: Vec<usize> = lead.clone();
+        sel.sort_by(|&a, &c| lam(a).total_cmp(&lam(c)));
+        let n_rigid_c = sel.iter().filter(|&&i| lam(i).abs() <= rigid_thr).count();
+        let mut count = n_rigid_c + params.n_modes;
+        let mut complete = n_neg >= nu_sigma && count < sel.len();
+        if complete {
+            while count < sel.len() {
+                let top = lam(sel[count - 1]);
+                if (lam(sel[count]) - top).abs()
+                    <= params.cluster_tolerance * top.abs().max(rigid_thr)
+                {
+                    count += 1;
+                } else {
+                    break;
+                }
+            }
+            complete = count < sel.len();
+        }
+        if complete {
+            // ---- extract, refine by Rayleigh quotients, verify residuals ----
+            let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
+            let mut phi = v.subcols(0, j) * &ysel;
+            let kp = sym_lower_mul(k, phi.as_ref(), ctx.par);
+            let mp = sym_lower_mul(m, phi.as_ref(), ctx.par);
+            ctx.matvecs += 2 * count;
+            let mut lambda = Vec::with_capacity(count);
+            for c in 0..count {
+                let mm = phi.col(c).transpose() * mp.col(c);
+                let kk = phi.col(c).transpose() * kp.col(c);
+                lambda.push(kk / mm);
+                let mut pc = phi.col_mut(c);
+                pc *= faer::Scale(1.0 / mm.sqrt());
+            }
+            let mut idx: Vec<usize> = (0..count).collect();
+            idx.sort_by(|&a, &c| lambda[a].total_cmp(&lambda[c]));
+            let lambda: Vec<f64> = idx.iter().map(|&i| lambda[i]).collect();
+            let phi = Mat::<f64>::from_fn(n, count, |r, c| phi[(r, idx[c])]);
+            let n_rigid = lambda.iter().filter(|l| l.abs() <= rigid_thr).count();
+            let res = residuals(k, m, &lambda, phi.as_ref(), n_rigid, scale, ctx.par);
+            ctx.matvecs += 2 * count;
+            worst_residual = res.iter().copied().fold(0.0, f64::max);
+            if worst_residual <= params.residual_target && count - n_rigid >= params.n_modes {
+                let guard = lam(sel[count]);
+                let top = *lambda.last().unwrap_or(&sigma);
+                let sigma_c = 0.5 * (top + guard);
+                info.iteration_time = t_iter.elapsed();
+                info.solves = ctx.solves;
+                info.matvecs = ctx.matvecs;
+                info.solve_time = ctx.solve_time;
+                info.restarts = restarts;
+                drop(ctx);
+                sturm_inner(sym, k, m, &lambda, sigma_c, params, &mut info)?;
+                return Ok(EigenSolution {
+                    frequencies_hz: to_hz(&lambda),
+                    eigenvalues: lambda,
+                    vectors: phi,
+                    n_rigid,
+                    relative_residuals: res,
+                    info,
+                });
+            }
+            tol = (tol * 1e-2).max(1e-15);
+        }
+
+        // ---- thick restart ----
+        if restarts >= params.max_restarts {
+            return Err(EigenError::NoConvergence {
+                converged: last_converged,
+                wanted: wanted_base + n_rigid_c,
+                restarts,
+                worst_residual,
+            });
+        }
+        restarts += 1;
+        let n_rigid_ritz = (0..j).filter(|&i| lam(i).abs() <= rigid_thr * 1e3).count();
+        let nev = (wanted_base + n_rigid_ritz.max(n_rigid_c) + 2).max(lead.len() + 1);
+        let nkeep = (nev + (j - nev.min(j)) / 2).max(nev).min(j - b);
+        let keep: Vec<usize> = order[..nkeep].to_vec();
+        let yk = Mat::<f64>::from_fn(j, nkeep, |r, c| y[(r, keep[c])]);
+        let nv = v.subcols(0, j) * &yk;
+        let nw = w.subcols(0, j) * &yk;
+        let resid_v = v.subcols(j, b).to_owned();
+        let resid_w = w.subcols(j, b).to_owned();
+        v.subcols_mut(0, nkeep).copy_from(&nv);
+        w.subcols_mut(0, nkeep).copy_from(&nw);
+        v.subcols_mut(nkeep, b).copy_from(&resid_v);
+        w.subcols_mut(nkeep, b).copy_from(&resid_w);
+        t.fill(0.0);
+        for (c, &i) in keep.iter().enumerate() {
+            t[(c, c)] = theta[i];
+            for r in 0..b {
+                t[(nkeep + r, c)] = by[(r, i)];
+                t[(c, nkeep + r)] = by[(r, i)];
+            }
+        }
+        j = nkeep;
+    }
+}
