@@ -11,6 +11,8 @@ use fem::eigen::{
 };
 
 type Sp = SparseColMat<usize, f64>;
+/// Symmetric triplets `(row, col, value)`.
+type Trip = Vec<(usize, usize, f64)>;
 
 /// Seeded SplitMix64 in [0, 1).
 struct Rng(u64);
@@ -57,7 +59,7 @@ fn chain(n: usize, k: f64, mass: f64, fixed: bool) -> (Sp, Sp) {
 }
 
 /// 1D linear-element stiffness and consistent mass on `m` interior nodes (Dirichlet ends), h = 1.
-fn fe1d(m: usize) -> (Vec<(usize, usize, f64)>, Vec<(usize, usize, f64)>) {
+fn fe1d(m: usize) -> (Trip, Trip) {
     let mut k = Vec::new();
     let mut ms = Vec::new();
     for i in 0..m {

@@ -321,10 +321,10 @@ impl ShiftedSymbolic {
         let mut diag = vec![0.0f64; n];
         {
             let s = a.symbolic();
-            for j in 0..n {
+            for (j, dj) in diag.iter_mut().enumerate() {
                 for p in s.col_range(j) {
                     if s.row_idx()[p] == j {
-                        diag[j] += a.val()[p];
+                        *dj += a.val()[p];
                     }
                 }
             }

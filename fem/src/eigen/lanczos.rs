@@ -92,7 +92,7 @@ fn check_params(p: &EigenParams) -> Result<(), EigenError> {
     if !(p.tolerance > 0.0 && p.tolerance < 1.0) {
         return bad("tolerance", "must lie in (0, 1)");
     }
-    if !(p.residual_target > 0.0) {
+    if p.residual_target.is_nan() || p.residual_target <= 0.0 {
         return bad("residual_target", "must be positive");
     }
     if let Some(s) = p.shift
@@ -256,18 +256,21 @@ fn m_orthonormalize(
         loop {
             for _ in 0..2 {
                 for d in 0..c {
-                    let coef = wu.col(d).transpose() * u.col(c);
-                    let (ud, mut uc) = two_cols(u, d, c);
-                    uc += ud * faer::Scale(-coef);
-                    let (wd, mut wc) = two_cols(wu, d, c);
-                    wc += wd * faer::Scale(-coef);
+                    let coef = {
+                        let (wd, _) = col_pair(wu, d, c);
+                        dot(wd, u.col_as_slice(c))
+                    };
+                    let (ud, uc) = col_pair(u, d, c);
+                    axpy(uc, -coef, ud);
+                    let (wd, wc) = col_pair(wu, d, c);
+                    axpy(wc, -coef, wd);
                     if !refilled {
                         r[(d, c)] += coef;
                     }
                 }
             }
-            let nrm2 = u.col(c).transpose() * wu.col(c);
-            let enorm = u.col(c).norm_l2();
+            let nrm2 = dot(u.col_as_slice(c), wu.col_as_slice(c));
+            let enorm = dot(u.col_as_slice(c), u.col_as_slice(c)).sqrt();
             let ok = nrm2 > 0.0
                 && nrm2.is_finite()
                 && enorm > 1e-10 * ref_norm[c].max(f64::MIN_POSITIVE);
@@ -276,11 +279,9 @@ fn m_orthonormalize(
                 if !refilled {
                     r[(c, c)] = nrm;
                 }
-                let s = faer::Scale(1.0 / nrm);
-                let mut uc = u.col_mut(c);
-                uc *= s;
-                let mut wc = wu.col_mut(c);
-                wc *= s;
+                let s = 1.0 / nrm;
+                u.col_as_slice_mut(c).iter_mut().for_each(|x| *x *= s);
+                wu.col_as_slice_mut(c).iter_mut().for_each(|x| *x *= s);
                 break;
             }
             if refilled {
@@ -291,9 +292,6 @@ fn m_orthonormalize(
             }
             // deflation: refill with a random vector orthogonal to v and to u[:, ..c]
             refilled = true;
-            if !(r[(c, c)] > 0.0) {
-                r[(c, c)] = 0.0;
-            }
             let mut x = Mat::<f64>::from_fn(n, 1, |_, _| ctx.rng.next_f64());
             // purify: x = A⁻¹ M x keeps the vector in range(A⁻¹M)
             let mut mx = Mat::<f64>::zeros(n, 1);
@@ -309,15 +307,43 @@ fn m_orthonormalize(
     Ok(r)
 }
 
-/// Column `c` mutable and column `d < c` shared.
-fn two_cols(
-    a: &mut Mat<f64>,
-    d: usize,
-    c: usize,
-) -> (faer::ColRef<'_, f64>, faer::ColMut<'_, f64>) {
+/// Column `d < c` shared and column `c` mutable, as contiguous slices.
+fn col_pair(a: &mut Mat<f64>, d: usize, c: usize) -> (&[f64], &mut [f64]) {
     debug_assert!(d < c);
     let (left, right) = a.as_mut().split_at_col_mut(c);
-    (left.into_const().col(d), right.col_mut(0))
+    let left = left.into_const();
+    let l = left
+        .col(d)
+        .try_as_col_major()
+        .expect("contiguous column")
+        .as_slice();
+    let r = right
+        .col_mut(0)
+        .try_as_col_major_mut()
+        .expect("contiguous column")
+        .as_slice_mut();
+    (l, r)
+}
+
+/// `Σ a_i b_i` with four accumulators (vectorisable without reassociation flags).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, ra) = a.as_chunks::<4>();
+    let (cb, rb) = b.as_chunks::<4>();
+    for (x, y) in ca.iter().zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `y += a x`.
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
 }
 
 /// Like [`solve_sparse`] with a symbolic analysis computed by the caller (reused across calls
@@ -417,6 +443,7 @@ pub fn solve_sparse_with_symbolic(
             let mut u = w.subcols(j, b).to_owned();
             ctx.solve(u.as_mut());
             info.iterations += 1;
+            let t_o = Instant::now();
             let ref_norm: Vec<f64> = (0..b).map(|c| u.col(c).norm_l2()).collect();
             let h = project_out(
                 v.subcols(0, j + b),
@@ -454,7 +481,9 @@ pub fn solve_sparse_with_symbolic(
                 }
             }
             j += b;
+            info.orthogonalization_time += t_o.elapsed();
         }
+        let t_r = Instant::now();
 
         // ---- Rayleigh–Ritz on T[0..j, 0..j] ----
         let tm = t.submatrix(0, 0, j, j).to_owned();
@@ -527,7 +556,8 @@ pub fn solve_sparse_with_symbolic(
                 info.matvecs = ctx.matvecs;
                 info.solve_time = ctx.solve_time;
                 info.restarts = restarts;
-                drop(ctx);
+                info.ritz_time += t_r.elapsed();
+                drop(factor);
                 sturm_inner(sym, k, m, &lambda, sigma_c, params, &mut info)?;
                 return Ok(EigenSolution {
                     frequencies_hz: to_hz(&lambda),
@@ -573,5 +603,6 @@ pub fn solve_sparse_with_symbolic(
             }
         }
         j = nkeep;
+        info.ritz_time += t_r.elapsed();
     }
 }

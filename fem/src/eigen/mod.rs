@@ -249,6 +249,11 @@ pub struct EigenInfo {
     pub iteration_time: Duration,
     /// Time in the triangular solves (part of `iteration_time`).
     pub solve_time: Duration,
+    /// Time orthogonalising new blocks (part of `iteration_time`, `M` products included).
+    pub orthogonalization_time: Duration,
+    /// Time in Rayleigh–Ritz, restarts, Ritz vector extraction and residuals (part of
+    /// `iteration_time`).
+    pub ritz_time: Duration,
 }
 
 /// Result of an eigen solve: the lowest `n_rigid + n_elastic` eigenpairs.
