@@ -5,7 +5,7 @@
 //! seeded random factor `s_e ∈ [0.5, 1.5]`. `clamped`: one edge grounded; `free`: free–free
 //! (6 rigid-body modes).
 //!
-//! Run: `cargo run -p fem --release --example eigen_perf -- [nc=192] [seq|rayon] [clamped|free] [modes=6] [block=6]`
+//! Run: `cargo run -p fem --release --example eigen_perf -- [nc=192] [seq|rayon] [clamped|free] [modes=6] [block=6] [max_basis]`
 
 use std::time::Instant;
 
@@ -25,6 +25,7 @@ fn main() {
     let free = args.get(3).map(|s| s.as_str()) == Some("free");
     let modes: usize = args.get(4).map(|s| s.parse().unwrap()).unwrap_or(6);
     let block: usize = args.get(5).map(|s| s.parse().unwrap()).unwrap_or(6);
+    let max_basis: Option<usize> = args.get(6).map(|s| s.parse().unwrap());
     faer::set_global_parallelism(par);
 
     let nn = nc + 1;
@@ -109,6 +110,10 @@ fn main() {
         n_modes: modes,
         block_size: block,
         par,
+        max_basis,
+        tolerance: std::env::var("EIG_TOL")
+            .map(|s| s.parse().unwrap())
+            .unwrap_or(1e-8),
         ..Default::default()
     };
     let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &params.ordering).unwrap();

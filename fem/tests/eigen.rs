@@ -428,6 +428,16 @@ fn block_size_one_and_amd_vs_identity() {
         for (i, l) in s.eigenvalues.iter().enumerate() {
             assert!(rel(*l, ex[i]) < 1e-9, "b = {b}, mode {i}: {l} vs {}", ex[i]);
         }
+        // Regression: with b = 1 (and a Ritz tolerance of 1e-8) the single-vector Krylov space
+        // missed the second copy of the double eigenvalue λ₂ = λ₃; the Sturm check caught it
+        // (MissedModes { expected: 8, found: 6 }) and the retry with a larger block found it.
+        if b == 1 {
+            assert!(
+                s.info.sturm_retries >= 1,
+                "expected the Sturm retry path on b = 1"
+            );
+        }
+        assert!(s.info.sturm_retries <= fem::eigen::STURM_RETRIES);
     }
 }
 
@@ -696,4 +706,75 @@ fn upper_entries_are_rejected() {
             col: 1
         })
     ));
+}
+
+#[test]
+fn custom_orderings_and_parallel_give_the_same_modes() {
+    let (k, m, ex) = fe2d(12);
+    let n = 144;
+    let mut rng = Rng(99);
+    let mut shuffled: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = (rng.next() * (i + 1) as f64) as usize;
+        shuffled.swap(i, j);
+    }
+    let orders = [
+        Ordering::Custom((0..n).rev().collect()),
+        Ordering::Custom(shuffled),
+    ];
+    for ord in orders {
+        for par in [Par::Seq, Par::rayon(2)] {
+            let p = EigenParams {
+                n_modes: 5,
+                ordering: ord.clone(),
+                par,
+                ..Default::default()
+            };
+            let s = solve_sparse(k.as_ref(), m.as_ref(), &p).unwrap();
+            for (i, l) in s.eigenvalues.iter().enumerate() {
+                assert!(rel(*l, ex[i]) < 1e-9, "mode {i}: {l} vs {}", ex[i]);
+            }
+        }
+    }
+    // a custom ordering that is not a permutation is a typed error
+    let bad = Ordering::Custom(vec![0; n]);
+    assert!(matches!(
+        ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &bad),
+        Err(EigenError::InvalidParameter {
+            name: "ordering",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn symbolic_is_reused_across_shifts() {
+    // one symbolic analysis, many numeric factorisations: inertia counts agree with the dense
+    // spectrum at every shift
+    let (k, m) = random_pencil(150, 3, 21);
+    let d = solve_dense(
+        k.as_ref(),
+        m.as_ref(),
+        &EigenParams {
+            n_modes: 147,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Amd).unwrap();
+    assert!(sym.nnz_l() >= sym.nnz_a());
+    for idx in [5usize, 40, 100] {
+        let sigma = 0.5 * (d.eigenvalues[idx] + d.eigenvalues[idx + 1]);
+        let f = sym
+            .factor(
+                k.as_ref(),
+                m.as_ref(),
+                sigma,
+                FactorKind::Lblt,
+                1e-14,
+                Par::Seq,
+            )
+            .unwrap();
+        assert_eq!(f.inertia().negative, idx + 1);
+    }
 }

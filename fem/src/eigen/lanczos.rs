@@ -349,6 +349,12 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
 /// Like [`solve_sparse`] with a symbolic analysis computed by the caller (reused across calls
 /// with the same pattern, e.g. design studies).
 ///
+/// If the Sturm check fails (a Krylov space can miss a copy of a repeated eigenvalue, most
+/// likely with a block smaller than the multiplicity), the solve is repeated from a new random
+/// start block, larger by the number of missing modes, up to [`STURM_RETRIES`] times; the
+/// number of retries is [`EigenInfo::sturm_retries`]. Only then is
+/// [`EigenError::MissedModes`] returned.
+///
 /// # Errors
 /// As [`solve_sparse`].
 pub fn solve_sparse_with_symbolic(
@@ -356,6 +362,41 @@ pub fn solve_sparse_with_symbolic(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
+) -> Result<EigenSolution, EigenError> {
+    let mut p = params.clone();
+    let mut retries = 0;
+    let mut spent = EigenInfo::default();
+    loop {
+        match solve_once(sym, k, m, &p, &mut spent) {
+            Err(EigenError::MissedModes {
+                expected, found, ..
+            }) if retries < STURM_RETRIES => {
+                retries += 1;
+                p.block_size += expected.abs_diff(found).max(1);
+                p.seed = p
+                    .seed
+                    .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    .wrapping_add(retries as u64);
+            }
+            Ok(mut sol) => {
+                sol.info.sturm_retries = retries;
+                return Ok(sol);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Maximum number of restarts from scratch after a failed Sturm check.
+pub const STURM_RETRIES: usize = 2;
+
+/// One solve; `spent` accumulates the work of failed attempts (added to the final info).
+fn solve_once(
+    sym: &ShiftedSymbolic,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+    spent: &mut EigenInfo,
 ) -> Result<EigenSolution, EigenError> {
     check_params(params)?;
     let n = super::factor::check_pencil(k, m)?;
@@ -558,7 +599,20 @@ pub fn solve_sparse_with_symbolic(
                 info.restarts = restarts;
                 info.ritz_time += t_r.elapsed();
                 drop(factor);
-                sturm_inner(sym, k, m, &lambda, sigma_c, params, &mut info)?;
+                info.factorizations += spent.factorizations;
+                info.iterations += spent.iterations;
+                info.restarts += spent.restarts;
+                info.solves += spent.solves;
+                info.matvecs += spent.matvecs;
+                info.factorization_time += spent.factorization_time;
+                info.iteration_time += spent.iteration_time;
+                info.solve_time += spent.solve_time;
+                info.orthogonalization_time += spent.orthogonalization_time;
+                info.ritz_time += spent.ritz_time;
+                if let Err(e) = sturm_inner(sym, k, m, &lambda, sigma_c, params, &mut info) {
+                    *spent = info;
+                    return Err(e);
+                }
                 return Ok(EigenSolution {
                     frequencies_hz: to_hz(&lambda),
                     eigenvalues: lambda,

@@ -49,7 +49,7 @@ use faer::{Mat, MatRef, Par};
 
 pub use dense::solve_dense;
 pub use factor::{FactorKind, Inertia, Ordering, ShiftedFactor, ShiftedSymbolic};
-pub use lanczos::{solve_sparse, solve_sparse_with_symbolic, sturm_check};
+pub use lanczos::{STURM_RETRIES, solve_sparse, solve_sparse_with_symbolic, sturm_check};
 pub use spmv::{sym_lower_matmat, sym_lower_mul};
 
 /// Errors of the eigen-solver.
@@ -169,7 +169,7 @@ pub struct EigenParams {
     pub block_size: usize,
     /// Convergence tolerance of a Ritz pair of the shift-inverted operator:
     /// `‖A⁻¹Mx − θx‖_M ≤ tolerance·|θ|`. Tightened automatically until `residual_target` is met.
-    /// Default 1e-10.
+    /// Default 1e-8 (the true residuals are checked independently).
     pub tolerance: f64,
     /// Required relative residual `‖Kφ − λMφ‖ / ‖Kφ‖` of every reported mode. Default 1e-8.
     pub residual_target: f64,
@@ -203,7 +203,7 @@ impl Default for EigenParams {
             shift: None,
             shift_factor: 1e-6,
             block_size: 6,
-            tolerance: 1e-10,
+            tolerance: 1e-8,
             residual_target: 1e-8,
             max_restarts: 100,
             max_basis: None,
@@ -237,6 +237,9 @@ pub struct EigenInfo {
     pub sturm_count: usize,
     /// The check shift σ_c (rad²/s²).
     pub sturm_shift: f64,
+    /// Restarts from scratch after a failed Sturm check (see
+    /// [`solve_sparse_with_symbolic`]); the counters and times include the failed attempts.
+    pub sturm_retries: usize,
     /// Non-zeros of `L`.
     pub nnz_l: usize,
     /// Flop count of one numeric factorisation.
