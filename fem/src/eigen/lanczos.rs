@@ -598,7 +598,10 @@ fn solve_once(
                 info.solve_time = ctx.solve_time;
                 info.restarts = restarts;
                 info.ritz_time += t_r.elapsed();
+                // free the iteration factor and the basis before the Sturm factorisation
                 drop(factor);
+                drop(v);
+                drop(w);
                 info.factorizations += spent.factorizations;
                 info.iterations += spent.iterations;
                 info.restarts += spent.restarts;
