@@ -1,11 +1,14 @@
 //! drumvib's finite-element crate: the Gmsh mesh model and reader, the Shell63-style shell
-//! element and Mass21-style point mass, and (as they land) assembly, the eigen-solver and
-//! the Craig–Bampton reduction.
+//! element and Mass21-style point mass, the sparse eigen-solver, and (as they land)
+//! assembly and the Craig–Bampton reduction.
 #![deny(missing_docs)]
 
+pub mod eigen;
 pub mod element;
 pub mod io;
 pub mod mesh;
 
+/// The faer version the sparse and dense linear algebra is built on.
 pub use faer;
+/// The nalgebra version of the small element matrices.
 pub use nalgebra;
