@@ -3,10 +3,11 @@
 //! Symbolic analysis, numeric `LLᵀ`, a 6-column block solve and the full 6-mode solve are timed
 //! separately; setup stays out of the timing.
 
+#![allow(clippy::needless_range_loop)]
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use fem::eigen::{EigenParams, FactorKind, Ordering, ShiftedSymbolic, solve_sparse_with_symbolic};
 use fem::faer::sparse::{SparseColMat, Triplet};
 use fem::faer::{Mat, Par};
-use fem::eigen::{EigenParams, FactorKind, Ordering, ShiftedSymbolic, solve_sparse_with_symbolic};
 
 type Sp = SparseColMat<usize, f64>;
 
@@ -14,9 +15,25 @@ type Sp = SparseColMat<usize, f64>;
 fn grid6(nc: usize) -> (Sp, Sp) {
     let nn = nc + 1;
     let n = 6 * nn * nn;
-    let lq = [[4.0, -1.0, -2.0, -1.0], [-1.0, 4.0, -1.0, -2.0], [-2.0, -1.0, 4.0, -1.0], [-1.0, -2.0, -1.0, 4.0]];
-    let mq = [[4.0, 2.0, 1.0, 2.0], [2.0, 4.0, 2.0, 1.0], [1.0, 2.0, 4.0, 2.0], [2.0, 1.0, 2.0, 4.0]];
-    let s6 = |a: usize, b: usize| if a == b { 2.0 } else { 0.3 / (1.0 + (a as f64 - b as f64).abs()) };
+    let lq = [
+        [4.0, -1.0, -2.0, -1.0],
+        [-1.0, 4.0, -1.0, -2.0],
+        [-2.0, -1.0, 4.0, -1.0],
+        [-1.0, -2.0, -1.0, 4.0],
+    ];
+    let mq = [
+        [4.0, 2.0, 1.0, 2.0],
+        [2.0, 4.0, 2.0, 1.0],
+        [1.0, 2.0, 4.0, 2.0],
+        [2.0, 1.0, 2.0, 4.0],
+    ];
+    let s6 = |a: usize, b: usize| {
+        if a == b {
+            2.0
+        } else {
+            0.3 / (1.0 + (a as f64 - b as f64).abs())
+        }
+    };
     let d6 = [1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3];
     let mut seed = 0x1234_5678_u64;
     let mut rnd = || {
@@ -28,7 +45,12 @@ fn grid6(nc: usize) -> (Sp, Sp) {
     let (mut tk, mut tm) = (Vec::new(), Vec::new());
     for cy in 0..nc {
         for cx in 0..nc {
-            let nodes = [cy * nn + cx, cy * nn + cx + 1, (cy + 1) * nn + cx + 1, (cy + 1) * nn + cx];
+            let nodes = [
+                cy * nn + cx,
+                cy * nn + cx + 1,
+                (cy + 1) * nn + cx + 1,
+                (cy + 1) * nn + cx,
+            ];
             let se = 0.5 + rnd();
             for (a, &na) in nodes.iter().enumerate() {
                 for (b, &nb) in nodes.iter().enumerate() {
@@ -70,10 +92,22 @@ fn bench_eigen(c: &mut Criterion) {
     let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Amd).unwrap();
     for (name, par) in [("seq", Par::Seq), ("rayon", Par::rayon(0))] {
         g.bench_function(format!("numeric_llt_{name}"), |b| {
-            b.iter(|| sym.factor(k.as_ref(), m.as_ref(), -1.0, FactorKind::Llt, 1e-13, par).unwrap())
+            b.iter(|| {
+                sym.factor(k.as_ref(), m.as_ref(), -1.0, FactorKind::Llt, 1e-13, par)
+                    .unwrap()
+            })
         });
     }
-    let f = sym.factor(k.as_ref(), m.as_ref(), -1.0, FactorKind::Llt, 1e-13, Par::Seq).unwrap();
+    let f = sym
+        .factor(
+            k.as_ref(),
+            m.as_ref(),
+            -1.0,
+            FactorKind::Llt,
+            1e-13,
+            Par::Seq,
+        )
+        .unwrap();
     g.bench_function("solve_block6", |b| {
         b.iter_batched(
             || Mat::<f64>::from_fn(n, 6, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0),
@@ -81,7 +115,10 @@ fn bench_eigen(c: &mut Criterion) {
             BatchSize::LargeInput,
         )
     });
-    let params = EigenParams { n_modes: 6, ..Default::default() };
+    let params = EigenParams {
+        n_modes: 6,
+        ..Default::default()
+    };
     g.bench_function("solve_sparse_6_modes", |b| {
         b.iter(|| solve_sparse_with_symbolic(&sym, k.as_ref(), m.as_ref(), &params).unwrap())
     });

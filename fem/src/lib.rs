@@ -3,10 +3,17 @@
 //! assembly and the Craig–Bampton reduction.
 #![deny(missing_docs)]
 
+pub mod assembly;
+pub mod constraint;
 pub mod eigen;
 pub mod element;
+pub mod error;
 pub mod io;
 pub mod mesh;
+pub mod modal;
+pub mod model;
+
+pub use error::FemError;
 
 /// The faer version the sparse and dense linear algebra is built on.
 pub use faer;

@@ -20,7 +20,9 @@
 use nalgebra::Point3;
 use rayon::prelude::*;
 
-use crate::element::{ElementError, PointMass, ShellOptions, ShellQuad, ShellSection, ShellTriangle};
+use crate::element::{
+    ElementError, PointMass, ShellOptions, ShellQuad, ShellSection, ShellTriangle,
+};
 use crate::error::FemError;
 use crate::mesh::{ElementKind, Mesh};
 
@@ -129,12 +131,21 @@ impl ShellModelBuilder {
         }
         self.default
             .validate()
-            .map_err(|source| FemError::Section { group: "(default)".into(), source })?;
+            .map_err(|source| FemError::Section {
+                group: "(default)".into(),
+                source,
+            })?;
         let mut section_of: Vec<ShellSection> = vec![self.default; mesh.elements.len()];
         for (name, s) in &self.sections {
             let g = mesh.group(name)?;
-            s.validate().map_err(|source| FemError::Section { group: name.clone(), source })?;
-            if g.elements.iter().all(|&e| mesh.elements[e as usize].kind.dimension() != 2) {
+            s.validate().map_err(|source| FemError::Section {
+                group: name.clone(),
+                source,
+            })?;
+            if g.elements
+                .iter()
+                .all(|&e| mesh.elements[e as usize].kind.dimension() != 2)
+            {
                 return Err(FemError::Input(format!(
                     "group '{name}' has no triangles or quads, so a shell section cannot apply to it"
                 )));
@@ -151,8 +162,12 @@ impl ShellModelBuilder {
                 let p = |k: usize| mesh.nodes[e.nodes[k] as usize];
                 let s = section_of[i as usize];
                 match e.kind {
-                    ElementKind::Quad => ShellQuad::with_options([p(0), p(1), p(2), p(3)], s, options).map(ShellElement::Quad),
-                    _ => ShellTriangle::with_options([p(0), p(1), p(2)], s, options).map(ShellElement::Triangle),
+                    ElementKind::Quad => {
+                        ShellQuad::with_options([p(0), p(1), p(2), p(3)], s, options)
+                            .map(ShellElement::Quad)
+                    }
+                    _ => ShellTriangle::with_options([p(0), p(1), p(2)], s, options)
+                        .map(ShellElement::Triangle),
                 }
                 .map_err(|err| (e.tag, err))
             })
@@ -169,7 +184,9 @@ impl ShellModelBuilder {
         for (name, pm) in &self.masses {
             let g = mesh.group(name)?;
             if g.nodes.is_empty() {
-                return Err(FemError::Input(format!("group '{name}' has no nodes to carry a point mass")));
+                return Err(FemError::Input(format!(
+                    "group '{name}' has no nodes to carry a point mass"
+                )));
             }
             for &n in &g.nodes {
                 if !on_shell[n as usize] {
@@ -194,7 +211,14 @@ impl ShellModelBuilder {
                 }
             }
         }
-        Ok(ShellModel { mesh, elements, mesh_element: shell_idx, point_masses, warped, options })
+        Ok(ShellModel {
+            mesh,
+            elements,
+            mesh_element: shell_idx,
+            point_masses,
+            warped,
+            options,
+        })
     }
 }
 

@@ -8,5 +8,6 @@ mod element_patch;
 mod element_point_mass;
 mod element_properties;
 mod element_shells;
+mod modal;
 mod msh;
 mod plate_benchmarks;

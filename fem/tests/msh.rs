@@ -929,9 +929,20 @@ fn vtu_of_the_cabinet_has_every_shell_element_and_field() {
     let nc = cell_count(&m);
     let area: Vec<f64> = m.shell_elements().map(|(_, e)| m.element_area(e)).collect();
     let mut buf = Vec::new();
-    write_vtu(&m, &[Field::PointVector("mode_1", &disp), Field::CellScalar("area", &area)], &mut buf).unwrap();
+    write_vtu(
+        &m,
+        &[
+            Field::PointVector("mode_1", &disp),
+            Field::CellScalar("area", &area),
+        ],
+        &mut buf,
+    )
+    .unwrap();
     let text = String::from_utf8(buf.clone()).unwrap();
-    assert!(text.contains(&format!("NumberOfPoints=\"{}\" NumberOfCells=\"{nc}\"", m.nodes.len())));
+    assert!(text.contains(&format!(
+        "NumberOfPoints=\"{}\" NumberOfCells=\"{nc}\"",
+        m.nodes.len()
+    )));
     assert!(text.contains("Name=\"mode_1\" NumberOfComponents=\"3\""));
     if let Ok(dir) = std::env::var("DRUMVIB_KEEP_VTU") {
         std::fs::write(Path::new(&dir).join("cabinet_2k.vtu"), &buf).unwrap();

@@ -6,6 +6,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod mesh_info;
+mod modal;
+mod sidecar;
 
 /// drumvib finite-element tools.
 #[derive(Debug, Parser)]
@@ -21,6 +23,8 @@ pub struct FemCli {
 
 #[derive(Debug, Subcommand)]
 enum FemCommand {
+    /// Natural frequencies and mode shapes (shift-invert block Lanczos).
+    Modal(Box<modal::ModalArgs>),
     /// Summarise a Gmsh mesh: element counts, groups, bounding box, area and quality.
     MeshInfo {
         /// The mesh file (MSH 2.2 or 4.1, ASCII or binary, optionally .gz).
@@ -36,6 +40,7 @@ pub fn fem_main() -> ExitCode {
     let cli = FemCli::parse();
     let result = match cli.command {
         FemCommand::MeshInfo { mesh, json } => mesh_info::run(&mesh, json.as_deref()),
+        FemCommand::Modal(a) => modal::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,235 @@
+//! Modal analysis of a shell model: assemble K and M once, solve `K φ = λ M φ` with the
+//! sparse shift-invert block Lanczos solver (free–free models get a negative shift and
+//! their rigid-body modes reported apart), check the Sturm count, and report frequencies,
+//! residuals and effective masses, as ANSYS prints them after a Block Lanczos run.
+
+use std::time::{Duration, Instant};
+
+use faer::Mat;
+use faer::sparse::SparseColMat;
+
+use crate::assembly::{Assembler, Operator, singular_error};
+use crate::constraint::{Fix, fixed_dofs};
+use crate::eigen::{
+    EigenError, EigenParams, EigenSolution, participation, rigid_body_influence, solve_sparse,
+};
+use crate::element::MassKind;
+use crate::error::FemError;
+use crate::model::ShellModel;
+
+/// Options of a modal analysis.
+#[derive(Debug, Clone)]
+pub struct ModalOptions {
+    /// Elastic modes wanted (default 6).
+    pub n_modes: usize,
+    /// Consistent (default) or lumped mass.
+    pub mass: MassKind,
+    /// Supports; none means free–free.
+    pub fixes: Vec<Fix>,
+    /// Eigen-solver parameters (its `n_modes` is overwritten by `n_modes`).
+    pub eigen: EigenParams,
+}
+
+impl Default for ModalOptions {
+    fn default() -> Self {
+        ModalOptions {
+            n_modes: 6,
+            mass: MassKind::Consistent,
+            fixes: Vec::new(),
+            eigen: EigenParams::default(),
+        }
+    }
+}
+
+/// One mode of the result.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Mode {
+    /// Natural frequency (Hz).
+    pub frequency_hz: f64,
+    /// Eigenvalue ω² (rad²/s²).
+    pub eigenvalue: f64,
+    /// ‖Kφ − λMφ‖ / ‖Kφ‖.
+    pub relative_residual: f64,
+    /// Effective mass in X, Y, Z as a fraction of the model's total mass.
+    pub effective_mass_fraction: [f64; 3],
+    /// Participation factors for X, Y, Z translations and rotations about the centre of
+    /// mass (kg^½, kg^½·m).
+    pub participation_factor: [f64; 6],
+    /// Whether this is a rigid-body mode.
+    pub rigid_body: bool,
+}
+
+/// Timing of the phases (wall clock).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct ModalTiming {
+    /// Pattern and DOF numbering.
+    pub pattern_s: f64,
+    /// Element matrices and scatter of K and M.
+    pub assembly_s: f64,
+    /// Symbolic analysis (ordering) of K − σM.
+    pub symbolic_s: f64,
+    /// Numeric factorisations.
+    pub factorization_s: f64,
+    /// Lanczos iterations (solves, orthogonalisation, Ritz).
+    pub lanczos_s: f64,
+    /// Everything.
+    pub total_s: f64,
+}
+
+/// The result of a modal analysis.
+#[derive(Debug, Clone)]
+pub struct ModalResult {
+    /// All modes found: rigid-body ones first, then elastic ones in ascending order.
+    pub modes: Vec<Mode>,
+    /// Number of rigid-body modes.
+    pub n_rigid: usize,
+    /// Mode shapes on the full DOFs (`6 · node + k`), one column per mode of `modes`,
+    /// mass-normalised.
+    pub shapes: Mat<f64>,
+    /// Free DOFs of the solved system.
+    pub n_free: usize,
+    /// Stored entries of K (lower triangle).
+    pub nnz_k: usize,
+    /// The solver's statistics.
+    pub solution_info: crate::eigen::EigenInfo,
+    /// Total mass (kg).
+    pub total_mass: f64,
+    /// Timing.
+    pub timing: ModalTiming,
+}
+
+/// The assembled system, for export or further analysis.
+#[derive(Debug, Clone)]
+pub struct System {
+    /// The pattern and DOF numbering.
+    pub assembler: Assembler,
+    /// Stiffness (lower triangle).
+    pub k: SparseColMat<usize, f64>,
+    /// Mass (lower triangle).
+    pub m: SparseColMat<usize, f64>,
+    /// Time to build the pattern.
+    pub pattern_time: Duration,
+    /// Time to assemble K and M.
+    pub assembly_time: Duration,
+}
+
+/// Assemble K and M of `model` with the supports `fixes`.
+///
+/// # Errors
+/// [`FemError::Group`] for a missing group and the errors of [`Assembler::new`].
+pub fn assemble_system(
+    model: &ShellModel,
+    fixes: &[Fix],
+    mass: MassKind,
+) -> Result<System, FemError> {
+    let t0 = Instant::now();
+    let fixed = fixed_dofs(&model.mesh, fixes)?;
+    let assembler = Assembler::new(model, &fixed)?;
+    let pattern_time = t0.elapsed();
+    let t1 = Instant::now();
+    let (k, m) = rayon::join(
+        || assembler.assemble(model, Operator::Stiffness),
+        || assembler.assemble(model, Operator::Mass(mass)),
+    );
+    Ok(System {
+        assembler,
+        k,
+        m,
+        pattern_time,
+        assembly_time: t1.elapsed(),
+    })
+}
+
+/// Run a modal analysis.
+///
+/// # Errors
+/// [`FemError::Singular`] naming the node and DOF of a mechanism, and the errors of the
+/// eigen-solver ([`FemError::Eigen`]: no convergence, missed modes).
+pub fn modal(model: &ShellModel, opts: &ModalOptions) -> Result<ModalResult, FemError> {
+    let t0 = Instant::now();
+    let sys = assemble_system(model, &opts.fixes, opts.mass)?;
+    let free_free = opts.fixes.is_empty();
+    let mut params = opts.eigen.clone();
+    params.n_modes = opts.n_modes;
+    let sol: EigenSolution = match solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params) {
+        Ok(s) => s,
+        Err(EigenError::SingularMatrix { dof, .. }) => {
+            return Err(singular_error(model, &sys.assembler, dof, free_free));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if !free_free && sol.n_rigid > 0 {
+        let (node, dof) = dominant_dof(&sol.vectors, 0, &sys.assembler, model);
+        return Err(FemError::Singular {
+            node,
+            dof,
+            hint: format!(
+                "the supported model still has {} rigid-body mode(s) (largest motion at this DOF); \
+                 the supports do not hold the structure: add a --fix that stops this motion",
+                sol.n_rigid
+            ),
+        });
+    }
+
+    // Effective masses about the centre of mass.
+    let com = model.centre_of_mass();
+    let dm = &sys.assembler.dofs;
+    let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let r_full = rigid_body_influence(&coords, [com.x, com.y, com.z]);
+    let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
+    let part = participation(sys.m.as_ref(), sol.vectors.as_ref(), r.as_ref(), params.par)?;
+    let total_mass = model.total_mass();
+    let modes = (0..sol.eigenvalues.len())
+        .map(|i| Mode {
+            frequency_hz: sol.frequencies_hz[i],
+            eigenvalue: sol.eigenvalues[i],
+            relative_residual: sol.relative_residuals[i],
+            effective_mass_fraction: [0, 1, 2].map(|d| part.effective_mass[(i, d)] / total_mass),
+            participation_factor: [0, 1, 2, 3, 4, 5].map(|d| part.factors[(i, d)]),
+            rigid_body: i < sol.n_rigid,
+        })
+        .collect();
+    let shapes = Mat::from_fn(6 * model.mesh.nodes.len(), sol.vectors.ncols(), |f, j| {
+        let i = dm.free[f];
+        if i == u32::MAX {
+            0.0
+        } else {
+            sol.vectors[(i as usize, j)]
+        }
+    });
+    let info = sol.info.clone();
+    let timing = ModalTiming {
+        pattern_s: sys.pattern_time.as_secs_f64(),
+        assembly_s: sys.assembly_time.as_secs_f64(),
+        symbolic_s: info.symbolic_time.as_secs_f64(),
+        factorization_s: info.factorization_time.as_secs_f64(),
+        lanczos_s: info.iteration_time.as_secs_f64(),
+        total_s: t0.elapsed().as_secs_f64(),
+    };
+    Ok(ModalResult {
+        modes,
+        n_rigid: sol.n_rigid,
+        shapes,
+        n_free: sys.assembler.n(),
+        nnz_k: sys.assembler.nnz(),
+        solution_info: info,
+        total_mass,
+        timing,
+    })
+}
+
+fn dominant_dof(
+    v: &Mat<f64>,
+    col: usize,
+    asm: &Assembler,
+    model: &ShellModel,
+) -> (u64, &'static str) {
+    let mut best = (0usize, 0.0f64);
+    for i in 0..v.nrows() {
+        let a = v[(i, col)].abs();
+        if a > best.1 {
+            best = (i, a);
+        }
+    }
+    asm.describe(model, best.0)
+}

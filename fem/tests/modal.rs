@@ -1,0 +1,367 @@
+//! The whole modal pipeline (mesh → model → assembly → sparse Lanczos) against closed
+//! forms, published benchmarks, dense reference solves and physics identities.
+
+use fem::FemError;
+use fem::constraint::{DofMask, Fix};
+use fem::element::{MassKind, Material, PointMass, ShellSection};
+use fem::mesh::{Element, ElementKind, Entity, Mesh};
+use fem::modal::{ModalOptions, assemble_system, modal};
+use fem::model::ShellModelBuilder;
+use nalgebra::Point3;
+
+/// A structured `nx × ny` quad (or split-triangle) mesh of an `a × b` plate in the x–y
+/// plane, with line groups `x0`, `x1`, `y0`, `y1` on its edges and surface group `plate`.
+pub fn plate_mesh(nx: usize, ny: usize, a: f64, b: f64, triangles: bool) -> Mesh {
+    let mut m = Mesh::default();
+    let id = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
+    for j in 0..=ny {
+        for i in 0..=nx {
+            m.nodes.push(Point3::new(
+                a * i as f64 / nx as f64,
+                b * j as f64 / ny as f64,
+                0.0,
+            ));
+            m.node_tags.push(m.nodes.len() as u64);
+            m.node_entity.push(u32::MAX);
+        }
+    }
+    m.entities.push(Entity {
+        dim: 2,
+        tag: 1,
+        physical_tags: vec![1],
+    });
+    for (t, _) in ["x0", "x1", "y0", "y1"].iter().enumerate() {
+        m.entities.push(Entity {
+            dim: 1,
+            tag: t as i32 + 1,
+            physical_tags: vec![10 + t as i32],
+        });
+    }
+    m.physical_names.insert((2, 1), "plate".into());
+    for (t, n) in ["x0", "x1", "y0", "y1"].iter().enumerate() {
+        m.physical_names.insert((1, 10 + t as i32), n.to_string());
+    }
+    let mut tag = 0u64;
+    let mut push = |m: &mut Mesh, kind: ElementKind, nodes: &[u32], entity: u32| {
+        tag += 1;
+        let mut ns = [0u32; 4];
+        ns[..nodes.len()].copy_from_slice(nodes);
+        m.elements.push(Element {
+            tag,
+            kind,
+            nodes: ns,
+            entity,
+        });
+    };
+    for j in 0..ny {
+        for i in 0..nx {
+            let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+            if triangles {
+                push(&mut m, ElementKind::Triangle, &[q[0], q[1], q[2]], 0);
+                push(&mut m, ElementKind::Triangle, &[q[0], q[2], q[3]], 0);
+            } else {
+                push(&mut m, ElementKind::Quad, &q, 0);
+            }
+        }
+    }
+    for j in 0..ny {
+        push(&mut m, ElementKind::Line, &[id(0, j), id(0, j + 1)], 1);
+        push(&mut m, ElementKind::Line, &[id(nx, j), id(nx, j + 1)], 2);
+    }
+    for i in 0..nx {
+        push(&mut m, ElementKind::Line, &[id(i, 0), id(i + 1, 0)], 3);
+        push(&mut m, ElementKind::Line, &[id(i, ny), id(i + 1, ny)], 4);
+    }
+    m.resolve_groups();
+    m
+}
+
+fn nafems_section() -> ShellSection {
+    ShellSection::new(
+        0.05,
+        Material {
+            youngs_modulus: 200e9,
+            poisson_ratio: 0.3,
+            density: 8000.0,
+        },
+    )
+}
+
+/// NAFEMS FV16, through the sparse pipeline on a 16 × 16 quad mesh: all six frequencies
+/// within 1 % of the published values.
+#[test]
+fn nafems_fv16_cantilever_plate_within_one_percent() {
+    let reference = [0.421, 1.029, 2.582, 3.306, 3.753, 6.555];
+    let model = ShellModelBuilder::new(plate_mesh(16, 16, 10.0, 10.0, false), nafems_section())
+        .build()
+        .unwrap();
+    let r = modal(
+        &model,
+        &ModalOptions {
+            n_modes: 6,
+            fixes: vec![Fix::parse("x0").unwrap()],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(r.n_rigid, 0);
+    for (m, f) in r.modes.iter().zip(reference) {
+        let err = (m.frequency_hz - f) / f;
+        assert!(
+            err.abs() < 0.01,
+            "{} Hz vs {f} Hz ({:+.2} %)",
+            m.frequency_hz,
+            100.0 * err
+        );
+        assert!(m.relative_residual < 1e-8);
+    }
+}
+
+/// Simply supported square plate (Navier): w = 0 on all edges, in-plane motion held only
+/// enough to remove rigid in-plane motion.
+#[test]
+fn simply_supported_plate_matches_navier_within_one_percent() {
+    let reference = [2.3767, 5.9418, 5.9418, 9.5069, 11.8836, 11.8836];
+    let model = ShellModelBuilder::new(plate_mesh(16, 16, 10.0, 10.0, false), nafems_section())
+        .build()
+        .unwrap();
+    let fixes = ["x0", "x1", "y0", "y1"].map(|g| Fix {
+        group: g.into(),
+        dofs: DofMask::parse("ux,uy,uz").unwrap(),
+    });
+    let r = modal(
+        &model,
+        &ModalOptions {
+            n_modes: 6,
+            fixes: fixes.to_vec(),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for (m, f) in r.modes.iter().zip(reference) {
+        let err = (m.frequency_hz - f) / f;
+        assert!(
+            err.abs() < 0.01,
+            "{} Hz vs {f} Hz ({:+.2} %)",
+            m.frequency_hz,
+            100.0 * err
+        );
+    }
+}
+
+/// A free plate has exactly six rigid-body modes, reported apart, and the requested number
+/// of elastic modes after them; the sparse solver agrees with the dense one to 1e-9.
+#[test]
+fn free_free_plate_six_rigid_modes_and_dense_agreement() {
+    for triangles in [false, true] {
+        let mesh = plate_mesh(6, 4, 0.6, 0.4, triangles);
+        let model =
+            ShellModelBuilder::new(mesh, ShellSection::new(2e-3, Material::steel_reference()))
+                .build()
+                .unwrap();
+        let r = modal(
+            &model,
+            &ModalOptions {
+                n_modes: 8,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(r.n_rigid, 6, "triangles = {triangles}");
+        assert_eq!(r.modes.len(), 14);
+        let sys = assemble_system(&model, &[], MassKind::Consistent).unwrap();
+        let dense = fem::eigen::solve_dense(
+            sys.k.as_ref(),
+            sys.m.as_ref(),
+            &fem::eigen::EigenParams {
+                n_modes: 8,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(dense.n_rigid, 6);
+        for (s, d) in r.modes[6..].iter().zip(&dense.frequencies_hz[6..]) {
+            assert!(
+                (s.frequency_hz - d).abs() <= 1e-9 * d,
+                "{} vs {d}",
+                s.frequency_hz
+            );
+        }
+        // Effective masses of the rigid modes sum to the total mass in each direction.
+        for d in 0..3 {
+            let s: f64 = r.modes[..6]
+                .iter()
+                .map(|m| m.effective_mass_fraction[d])
+                .sum();
+            assert!((s - 1.0).abs() < 1e-9, "direction {d}: {s}");
+        }
+    }
+}
+
+/// The assembled mass matrix carries exactly ρ t A plus the point masses in each direction.
+#[test]
+fn assembled_mass_is_exact() {
+    let mesh = plate_mesh(5, 3, 0.5, 0.3, false);
+    let mut mesh2 = mesh.clone();
+    // A point group "corner" on node 0.
+    mesh2.entities.push(Entity {
+        dim: 0,
+        tag: 1,
+        physical_tags: vec![50],
+    });
+    mesh2.physical_names.insert((0, 50), "corner".into());
+    mesh2.elements.push(Element {
+        tag: 999,
+        kind: ElementKind::Point,
+        nodes: [0, 0, 0, 0],
+        entity: 5,
+    });
+    mesh2.resolve_groups();
+    let sec = ShellSection::new(1.5e-3, Material::steel_reference());
+    let model = ShellModelBuilder::new(mesh2, sec)
+        .point_mass("corner", PointMass::diagonal(2.0, [0.1; 3]).unwrap())
+        .build()
+        .unwrap();
+    let expected = 7800.0 * 1.5e-3 * 0.15 + 2.0;
+    assert!((model.total_mass() - expected).abs() < 1e-12 * expected);
+    for kind in [MassKind::Consistent, MassKind::Lumped] {
+        let sys = assemble_system(&model, &[], kind).unwrap();
+        // uᵀ M u for a unit translation along each axis.
+        let n = sys.assembler.n();
+        for d in 0..3 {
+            let u: Vec<f64> = (0..n)
+                .map(|i| {
+                    if sys.assembler.dofs.full[i] % 6 == d as u32 {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let mut s = 0.0;
+            for j in 0..n {
+                for (&i, &v) in sys
+                    .m
+                    .as_ref()
+                    .row_idx_of_col_raw(j)
+                    .iter()
+                    .zip(sys.m.as_ref().val_of_col(j))
+                {
+                    let w = if i == j { 1.0 } else { 2.0 };
+                    s += w * u[i] * v * u[j];
+                }
+            }
+            assert!(
+                (s - expected).abs() < 1e-10 * expected,
+                "{kind:?} axis {d}: {s} vs {expected}"
+            );
+        }
+    }
+}
+
+/// Frequencies converge at second order under refinement: the simply supported plate
+/// against its Navier closed form, through the sparse pipeline, 8 × 8 → 16 × 16 → 32 × 32.
+/// The error falls by about 4 per halving; every mode is asserted to fall by at least 3.
+/// (FV16 is not used for rates: its published values are Barton's approximate closed form,
+/// and mode 1 converges non-monotonically to a value 0.7 % below it.)
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn simply_supported_plate_converges_at_second_order() {
+    let navier = [2.3767, 5.9418, 5.9418, 9.5069, 11.8836, 11.8836];
+    // Exact Navier values to more digits: f_mn = (π/2)((m/a)² + (n/b)²) √(D/ρt).
+    let d = 200e9 * 0.05f64.powi(3) / (12.0 * (1.0 - 0.09));
+    let c = (d / (8000.0 * 0.05)).sqrt() * std::f64::consts::FRAC_PI_2 / 100.0;
+    let exact = [2.0, 5.0, 5.0, 8.0, 10.0, 10.0].map(|s: f64| s * c);
+    for (e, n) in exact.iter().zip(navier) {
+        assert!((e - n).abs() < 1e-4 * n);
+    }
+    let fixes: Vec<Fix> = ["x0", "x1", "y0", "y1"]
+        .map(|g| Fix {
+            group: g.into(),
+            dofs: DofMask::parse("ux,uy,uz").unwrap(),
+        })
+        .to_vec();
+    let mut errs = Vec::new();
+    for n in [8, 16, 32] {
+        let model = ShellModelBuilder::new(plate_mesh(n, n, 10.0, 10.0, false), nafems_section())
+            .build()
+            .unwrap();
+        let r = modal(
+            &model,
+            &ModalOptions {
+                n_modes: 6,
+                fixes: fixes.clone(),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        errs.push(
+            r.modes
+                .iter()
+                .zip(exact)
+                .map(|(m, e)| (m.frequency_hz - e).abs() / e)
+                .collect::<Vec<_>>(),
+        );
+    }
+    for k in 0..6 {
+        let rates = [errs[0][k] / errs[1][k], errs[1][k] / errs[2][k]];
+        assert!(
+            rates[0] > 3.0 && rates[1] > 3.0,
+            "mode {}: errors {:?}, ratios {rates:?}",
+            k + 1,
+            [errs[0][k], errs[1][k], errs[2][k]]
+        );
+    }
+}
+
+#[test]
+fn bad_models_are_refused_with_the_node_or_group() {
+    let mesh = plate_mesh(4, 4, 1.0, 1.0, false);
+    let steel = Material::steel_reference();
+    // Missing group.
+    let e = ShellModelBuilder::new(mesh.clone(), ShellSection::new(1e-3, steel))
+        .section("lid", ShellSection::new(1e-3, steel))
+        .build()
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("lid") && e.to_string().contains("plate"),
+        "{e}"
+    );
+    // Zero thickness.
+    let e = ShellModelBuilder::new(mesh.clone(), ShellSection::new(0.0, steel))
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, FemError::Section { .. }), "{e}");
+    // Supported on one edge against uz only: the plate can still slide in-plane.
+    let model = ShellModelBuilder::new(mesh.clone(), ShellSection::new(1e-3, steel))
+        .build()
+        .unwrap();
+    let fixes = vec![Fix {
+        group: "x0".into(),
+        dofs: DofMask::parse("uz").unwrap(),
+    }];
+    let e = modal(
+        &model,
+        &ModalOptions {
+            n_modes: 3,
+            fixes,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(e, FemError::Singular { .. }), "{e}");
+    assert!(e.to_string().contains("node"), "{e}");
+    // A fix on a group that does not exist.
+    let e = modal(
+        &model,
+        &ModalOptions {
+            n_modes: 3,
+            fixes: vec![Fix::parse("feet").unwrap()],
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("feet"), "{e}");
+    // An unknown DOF name.
+    assert!(Fix::parse("x0:uw").unwrap_err().to_string().contains("uw"));
+}
