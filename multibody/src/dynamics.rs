@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::element::ElementOutput;
-use crate::model::{Config, ElementHandle, MarkerHandle, Model};
+use crate::model::{Config, ElementHandle, MarkerHandle, Model, rot_log};
 
 /// How the drums (and their unbalance masses) enter the equations.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -265,8 +265,7 @@ impl Model {
                     Dof::Uy => k.r[1] - r0[1],
                     Dof::Uz => k.r[2] - r0[2],
                     _ => {
-                        let rel = nalgebra::Rotation3::from_matrix_unchecked(k.rot * rot0.transpose());
-                        let th = rel.scaled_axis();
+                        let th = rot_log(&(k.rot * rot0.transpose()));
                         th[dof as usize - 3]
                     }
                 }

@@ -14,7 +14,7 @@
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{Result, invalid};
-use crate::model::{Kin, MarkerHandle};
+use crate::model::{Kin, MarkerHandle, rot_log};
 
 /// Force–elongation law of a spring.
 #[derive(Debug, Clone, PartialEq)]
@@ -339,8 +339,7 @@ impl ForceElement {
             ForceElement::Bushing(b) => {
                 let rit = ki.rot.transpose();
                 let dr = rit * (kj.r - ki.r) - b.offset;
-                let rel = nalgebra::Rotation3::from_matrix_unchecked(rit * kj.rot * b.rot0.transpose());
-                let dth = rel.scaled_axis();
+                let dth = rot_log(&(rit * kj.rot * b.rot0.transpose()));
                 let dv = rit * (kj.v - ki.v);
                 let dw = rit * (kj.w - ki.w);
                 let x = Vector6::new(dr[0], dr[1], dr[2], dth[0], dth[1], dth[2]);

@@ -215,7 +215,8 @@ impl<'a> Stepper<'a> {
             let mut dn = 0.0f64;
             for k in 0..self.n {
                 self.w[k] -= self.rhs[k];
-                dn = dn.max(self.rhs[k].abs());
+                let x = self.rhs[k].abs();
+                dn = if x.is_nan() { f64::NAN } else { dn.max(x) };
             }
             it += 1;
             self.stats.newton_iterations += 1;

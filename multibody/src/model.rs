@@ -410,6 +410,10 @@ impl Model {
     pub fn element(&self, e: ElementHandle) -> &ForceElement {
         &self.elements[e.0]
     }
+    /// The rigid bodies, in handle order.
+    pub fn bodies(&self) -> &[RigidBody] {
+        &self.bodies
+    }
     /// The drums.
     pub fn drums(&self) -> &[Drum] {
         &self.drums
@@ -663,6 +667,27 @@ impl Model {
         }
         (m, c, k)
     }
+}
+
+/// Rotation vector (log map) of a rotation matrix, accurate for small angles: through the
+/// quaternion (Shepperd's method) and `θ = 2 atan2(|v|, w)`, no `acos`.
+pub(crate) fn rot_log(m: &Matrix3<f64>) -> Vector3<f64> {
+    let q = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(*m));
+    quat_log(&q)
+}
+
+/// Rotation vector of a unit quaternion, accurate for small angles.
+pub(crate) fn quat_log(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (mut w, mut v) = (q.w, q.imag());
+    if w < 0.0 {
+        w = -w;
+        v = -v;
+    }
+    let s = v.norm();
+    if s < 1e-300 {
+        return 2.0 * v;
+    }
+    v * (2.0 * s.atan2(w) / s)
 }
 
 /// 6 × 6 diagonal matrix helper for bushings: `diag(kx, ky, kz, krx, kry, krz)`.

@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use crate::dynamics::{DrumMode, State};
 use crate::element::ElementOutput;
 use crate::error::{Error, Result};
-use crate::model::{Config, ElementHandle, Model};
+use crate::model::{Config, ElementHandle, Model, quat_log};
 
 /// Options of [`static_equilibrium`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,7 +142,7 @@ pub fn static_equilibrium(model: &Model, start: &Config, opts: &EquilibriumOptio
         .rot
         .iter()
         .zip(&init.rot)
-        .map(|(a, b)| (a * b.inverse()).scaled_axis())
+        .map(|(a, b)| quat_log(&(a * b.inverse())))
         .collect();
     let preloads = (0..model.elements.len())
         .map(|e| model.element_output(&cfg, &zero, ElementHandle(e)))

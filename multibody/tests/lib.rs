@@ -1,1 +1,12 @@
+//! Integration tests of the multibody crate (one test binary).
 
+mod block;
+mod common;
+mod drum;
+mod elements;
+mod flexible;
+mod integrator;
+mod profile;
+mod reference;
+mod sdof;
+mod statics;
