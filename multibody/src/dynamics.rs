@@ -155,7 +155,15 @@ impl Model {
     /// `I_d (α + Ω̇ n) + ω × I_d (ω + Ω n)`, the rate of its angular momentum, whose
     /// `Ω ω × I_d n` part is the gyroscopic moment. Flexible bodies add
     /// `M_q q̈ + C_q q̇ + K_q q`. Force elements apply their forces at their markers.
-    pub fn residual(&self, cfg: &Config, u: &[f64], ud: &[f64], t: f64, mode: DrumMode, out: &mut [f64]) {
+    pub fn residual(
+        &self,
+        cfg: &Config,
+        u: &[f64],
+        ud: &[f64],
+        t: f64,
+        mode: DrumMode,
+        out: &mut [f64],
+    ) {
         out.iter_mut().for_each(|x| *x = 0.0);
         let g = self.gravity;
         for (b, body) in self.bodies.iter().enumerate() {
@@ -176,19 +184,26 @@ impl Model {
             let o = 6 * b;
             let rr: Matrix3<f64> = self.cfg_rot(cfg, b);
             let (vd, al, w) = (v3(ud, o), v3(ud, o + 3), v3(u, o + 3));
-            let point = |m: f64, p: Vector3<f64>, pd: Vector3<f64>, pdd: Vector3<f64>, out: &mut [f64]| {
-                if m == 0.0 {
-                    return;
-                }
-                let arel = al.cross(&p) + w.cross(&w.cross(&p)) + 2.0 * w.cross(&pd) + pdd;
-                let f = m * (vd + rr * arel - g);
-                let mb = p.cross(&(rr.transpose() * f));
-                for k in 0..3 {
-                    out[o + k] += f[k];
-                    out[o + 3 + k] += mb[k];
-                }
-            };
-            point(drum.mass, drum.center, Vector3::zeros(), Vector3::zeros(), out);
+            let point =
+                |m: f64, p: Vector3<f64>, pd: Vector3<f64>, pdd: Vector3<f64>, out: &mut [f64]| {
+                    if m == 0.0 {
+                        return;
+                    }
+                    let arel = al.cross(&p) + w.cross(&w.cross(&p)) + 2.0 * w.cross(&pd) + pdd;
+                    let f = m * (vd + rr * arel - g);
+                    let mb = p.cross(&(rr.transpose() * f));
+                    for k in 0..3 {
+                        out[o + k] += f[k];
+                        out[o + 3 + k] += mb[k];
+                    }
+                };
+            point(
+                drum.mass,
+                drum.center,
+                Vector3::zeros(),
+                Vector3::zeros(),
+                out,
+            );
             let n = drum.axis.into_inner();
             let (u1, u2) = drum.transverse_axes();
             let (phi, spin, spin_d) = match mode {
@@ -225,12 +240,26 @@ impl Model {
         for f in &self.flex {
             let s = f.m.nrows();
             let base = nb6 + f.offset;
-            for r in 0..s {
-                let mut acc = 0.0;
-                for c in 0..s {
-                    acc += f.m[(r, c)] * ud[base + c] + f.c[(r, c)] * u[base + c] + f.k[(r, c)] * cfg.q[f.offset + c];
+            let (qd, qv, q) = (
+                &ud[base..base + s],
+                &u[base..base + s],
+                &cfg.q[f.offset..f.offset + s],
+            );
+            let o = &mut out[base..base + s];
+            if f.diagonal {
+                for r in 0..s {
+                    o[r] += f.m[(r, r)] * qd[r] + f.c[(r, r)] * qv[r] + f.k[(r, r)] * q[r];
                 }
-                out[base + r] += acc;
+            } else {
+                // column-major traversal of the three matrices
+                let (ms, cs, ks) = (f.m.as_slice(), f.c.as_slice(), f.k.as_slice());
+                for c in 0..s {
+                    let (a, b, d) = (qd[c], qv[c], q[c]);
+                    let col = c * s;
+                    for r in 0..s {
+                        o[r] += ms[col + r] * a + cs[col + r] * b + ks[col + r] * d;
+                    }
+                }
             }
         }
         for e in &self.elements {
@@ -251,7 +280,8 @@ impl Model {
     pub fn element_output(&self, cfg: &Config, u: &[f64], e: ElementHandle) -> ElementOutput {
         let el = &self.elements[e.0];
         let (i, j) = el.markers();
-        el.eval(&self.marker_kin(cfg, u, i), &self.marker_kin(cfg, u, j)).out
+        el.eval(&self.marker_kin(cfg, u, i), &self.marker_kin(cfg, u, j))
+            .out
     }
 
     /// Value of an output channel.

@@ -278,7 +278,10 @@ impl ForceElement {
                     }
                     LineLaw::Table(t) => {
                         if t.is_empty() || t.windows(2).any(|w| w[1].0 <= w[0].0) {
-                            return Err(invalid("spring table", "elongations must increase strictly"));
+                            return Err(invalid(
+                                "spring table",
+                                "elongations must increase strictly",
+                            ));
                         }
                     }
                 }
@@ -362,9 +365,14 @@ impl ForceElement {
 
 /// Elongation at which a monotone table law gives tension `t0`.
 fn invert(law: &LineLaw, t0: f64) -> Result<f64> {
-    let LineLaw::Table(t) = law else { unreachable!() };
+    let LineLaw::Table(t) = law else {
+        unreachable!()
+    };
     if t.len() < 2 || t.windows(2).any(|w| w[1].1 <= w[0].1) {
-        return Err(invalid("spring table", "a preload needs a strictly increasing table"));
+        return Err(invalid(
+            "spring table",
+            "a preload needs a strictly increasing table",
+        ));
     }
     let (mut lo, mut hi) = (t[0].0 - 1.0, t[t.len() - 1].0 + 1.0);
     while law.tension(lo) > t0 {

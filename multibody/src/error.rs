@@ -21,7 +21,9 @@ pub enum Error {
         index: usize,
     },
     /// The static equilibrium iteration did not converge.
-    #[error("static equilibrium did not converge in {iterations} iterations (residual {residual:e})")]
+    #[error(
+        "static equilibrium did not converge in {iterations} iterations (residual {residual:e})"
+    )]
     EquilibriumNotConverged {
         /// Iterations performed.
         iterations: usize,

@@ -87,4 +87,6 @@ pub(crate) struct FlexEntry {
     pub rows: Vec<DMatrix<f64>>,
     /// First modal coordinate in the global DOF vector.
     pub offset: usize,
+    /// Whether M, C and K are all diagonal (the usual modal case): O(n) evaluation.
+    pub diagonal: bool,
 }

@@ -268,7 +268,9 @@ pub fn initial_acceleration(model: &Model, st: &State, drum: DrumMode) -> Result
     }
     let mut x = DVector::from_vec(r0);
     if !m.lu().solve_mut(&mut x) {
-        return Err(Error::Singular { context: "mass matrix" });
+        return Err(Error::Singular {
+            context: "mass matrix",
+        });
     }
     Ok(x.iter().map(|v| -v).collect())
 }
@@ -288,7 +290,10 @@ pub fn simulate(
     opts: &GeneralizedAlpha,
 ) -> Result<Simulation> {
     if grid.windows(2).any(|w| w[1] < w[0]) || grid.first().is_some_and(|&t| t < initial.time) {
-        return Err(invalid("grid", "times must increase and not precede the initial time"));
+        return Err(invalid(
+            "grid",
+            "times must increase and not precede the initial time",
+        ));
     }
     if !(0.0..=1.0).contains(&opts.rho_inf) {
         return Err(invalid("rho_inf", "must lie in [0, 1]"));
@@ -345,7 +350,13 @@ pub fn simulate(
         let ok = sp.newton(&st, &a, hs)?;
         let mut accept = ok;
         let mut hnext = h;
-        if let StepControl::Adaptive { min, max, tolerance, .. } = opts.step {
+        if let StepControl::Adaptive {
+            min,
+            max,
+            tolerance,
+            ..
+        } = opts.step
+        {
             if ok {
                 let est = (0..n)
                     .map(|k| (sp.a1[k] - a[k]).abs())

@@ -86,15 +86,29 @@ fn richardson(n: usize, eps: f64, mut f: impl FnMut(f64, &mut [f64])) -> Vec<f64
     }
     f(eps / 2.0, &mut a);
     f(-eps / 2.0, &mut b);
-    (0..n).map(|i| (4.0 * (a[i] - b[i]) / eps - d1[i]) / 3.0).collect()
+    (0..n)
+        .map(|i| (4.0 * (a[i] - b[i]) / eps - d1[i]) / 3.0)
+        .collect()
 }
 
 /// Linearises `model` about the configuration `cfg` at rest.
 pub fn linearize(model: &Model, cfg: &Config, opts: &LinearizeOptions) -> Linearization {
     let (m, c, k) = mck(model, cfg, opts.drum, opts.time, opts.step);
     let g = if opts.gyroscopic {
-        let (_, c0, _) = mck(model, cfg, DrumMode::Averaged { speed: 0.0 }, opts.time, opts.step);
-        let (_, c1, _) = mck(model, cfg, DrumMode::Averaged { speed: 1.0 }, opts.time, opts.step);
+        let (_, c0, _) = mck(
+            model,
+            cfg,
+            DrumMode::Averaged { speed: 0.0 },
+            opts.time,
+            opts.step,
+        );
+        let (_, c1, _) = mck(
+            model,
+            cfg,
+            DrumMode::Averaged { speed: 1.0 },
+            opts.time,
+            opts.step,
+        );
         Some(c1 - c0)
     } else {
         None
@@ -110,10 +124,20 @@ pub fn linearize(model: &Model, cfg: &Config, opts: &LinearizeOptions) -> Linear
     }
 }
 
-fn mck(model: &Model, cfg: &Config, mode: DrumMode, t: f64, eps: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+fn mck(
+    model: &Model,
+    cfg: &Config,
+    mode: DrumMode,
+    t: f64,
+    eps: f64,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let n = model.n_dofs();
     let zero = vec![0.0; n];
-    let (mut m, mut c, mut k) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+    let (mut m, mut c, mut k) = (
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+    );
     let mut v = vec![0.0; n];
     let mut d = vec![0.0; n];
     let mut cc = cfg.clone();
@@ -160,8 +184,12 @@ impl Linearization {
         if let (Some(w), Some(g)) = (spin, &self.g) {
             c += g * w;
         }
-        let mik = lu.solve(&self.k).ok_or(Error::Singular { context: "mass matrix" })?;
-        let mic = lu.solve(&c).ok_or(Error::Singular { context: "mass matrix" })?;
+        let mik = lu.solve(&self.k).ok_or(Error::Singular {
+            context: "mass matrix",
+        })?;
+        let mic = lu.solve(&c).ok_or(Error::Singular {
+            context: "mass matrix",
+        })?;
         let mut a = DMatrix::zeros(2 * n, 2 * n);
         for i in 0..n {
             a[(i, n + i)] = 1.0;
@@ -185,7 +213,9 @@ impl Linearization {
                 continue;
             }
             let mut shape = DVector::from_fn(n, |i, _| vecs[(i, k)]);
-            let big = shape.iter().fold(Complex::new(0.0, 0.0), |a, &b| if b.norm() > a.norm() { b } else { a });
+            let big = shape.iter().fold(Complex::new(0.0, 0.0), |a, &b| {
+                if b.norm() > a.norm() { b } else { a }
+            });
             if big.norm() > 0.0 {
                 shape /= big;
             }
@@ -303,7 +333,12 @@ pub enum FrfMethod {
 
 /// Output rows of channels: `y = C_q δq + C_u δu`, by central differences with one
 /// Richardson extrapolation about the linearisation configuration at rest.
-pub fn output_rows(model: &Model, lin: &Linearization, channels: &[Channel], step: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+pub fn output_rows(
+    model: &Model,
+    lin: &Linearization,
+    channels: &[Channel],
+    step: f64,
+) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = model.n_dofs();
     let nc = channels.len();
     let (mut cq, mut cu) = (DMatrix::zeros(nc, n), DMatrix::zeros(nc, n));
@@ -385,7 +420,12 @@ impl FrfSolver {
     ///
     /// # Errors
     /// [`Error::Singular`] for a singular mass matrix, [`Error::Eigen`] on eigen failure.
-    pub fn new(model: &Model, lin: &Linearization, channels: &[Channel], opts: &FrfOptions) -> Result<Self> {
+    pub fn new(
+        model: &Model,
+        lin: &Linearization,
+        channels: &[Channel],
+        opts: &FrfOptions,
+    ) -> Result<Self> {
         let forcing = unbalance_forcing(model, &lin.config);
         let (cq, cu) = output_rows(model, lin, channels, 1e-4);
         let spin = opts.spin_gyroscopics && lin.g.is_some();
@@ -445,7 +485,8 @@ impl FrfSolver {
                     }
                     Complex::new(k[(r, q)] - w * w * m[(r, q)], w * cc)
                 });
-                let rhs = &self.forcing.centrifugal * Complex::new(w * w, 0.0) + &self.forcing.weight;
+                let rhs =
+                    &self.forcing.centrifugal * Complex::new(w * w, 0.0) + &self.forcing.weight;
                 let x = dynk.lu().solve(&rhs).ok_or(Error::Singular {
                     context: "dynamic stiffness",
                 })?;
@@ -495,12 +536,12 @@ fn modal_data(
     }
     let lu = lin.m.clone().lu();
     let to_b = |f: &DVector<Complex<f64>>| -> Result<DVector<Complex<f64>>> {
-        let re = lu
-            .solve(&f.map(|z| z.re))
-            .ok_or(Error::Singular { context: "mass matrix" })?;
-        let im = lu
-            .solve(&f.map(|z| z.im))
-            .ok_or(Error::Singular { context: "mass matrix" })?;
+        let re = lu.solve(&f.map(|z| z.re)).ok_or(Error::Singular {
+            context: "mass matrix",
+        })?;
+        let im = lu.solve(&f.map(|z| z.im)).ok_or(Error::Singular {
+            context: "mass matrix",
+        })?;
         let mut b = DVector::from_element(2 * n, Complex::new(0.0, 0.0));
         for k in 0..n {
             b[n + k] = Complex::new(re[k], im[k]);

@@ -35,7 +35,13 @@ macro_rules! index_fn {
         }
     )*};
 }
-index_fn!(BodyHandle, MarkerHandle, ElementHandle, FlexHandle, DrumHandle);
+index_fn!(
+    BodyHandle,
+    MarkerHandle,
+    ElementHandle,
+    FlexHandle,
+    DrumHandle
+);
 
 /// A rigid body: mass, inertia about its centre of mass, pose. Its reference point is
 /// its centre of mass.
@@ -426,14 +432,20 @@ impl Model {
     /// symmetric positive definite. Bodies must be inserted before flexible bodies.
     pub fn insert_body(&mut self, body: RigidBody) -> Result<BodyHandle> {
         if !(body.mass > 0.0 && body.mass.is_finite()) {
-            return Err(invalid("mass", format!("must be positive, got {}", body.mass)));
+            return Err(invalid(
+                "mass",
+                format!("must be positive, got {}", body.mass),
+            ));
         }
         let j = body.inertia;
         if (j - j.transpose()).norm() > 1e-12 * j.norm() || j.cholesky().is_none() {
             return Err(invalid("inertia", "must be symmetric positive definite"));
         }
         if !self.flex.is_empty() {
-            return Err(invalid("body", "insert rigid bodies before flexible bodies"));
+            return Err(invalid(
+                "body",
+                "insert rigid bodies before flexible bodies",
+            ));
         }
         self.bodies.push(body);
         Ok(BodyHandle(self.bodies.len() - 1))
@@ -450,7 +462,11 @@ impl Model {
         for (name, a) in [("mass", &m), ("stiffness", &k), ("damping", &c)] {
             if a.nrows() != n || a.ncols() != n {
                 return Err(Error::FlexibleBody {
-                    reason: format!("modal {name} is {}×{}, expected {n}×{n}", a.nrows(), a.ncols()),
+                    reason: format!(
+                        "modal {name} is {}×{}, expected {n}×{n}",
+                        a.nrows(),
+                        a.ncols()
+                    ),
                 });
             }
         }
@@ -465,13 +481,20 @@ impl Model {
             let r = fb.interface_modes(i);
             if r.nrows() != 6 || r.ncols() != n {
                 return Err(Error::FlexibleBody {
-                    reason: format!("interface {i} rows are {}×{}, expected 6×{n}", r.nrows(), r.ncols()),
+                    reason: format!(
+                        "interface {i} rows are {}×{}, expected 6×{n}",
+                        r.nrows(),
+                        r.ncols()
+                    ),
                 });
             }
             positions.push(fb.interface_position(i));
             rows.push(r);
         }
+        let offdiag = |a: &DMatrix<f64>| (0..n).any(|r| (0..n).any(|c| r != c && a[(r, c)] != 0.0));
+        let diagonal = !(offdiag(&m) || offdiag(&k) || offdiag(&c));
         self.flex.push(FlexEntry {
+            diagonal,
             m,
             k,
             c,
@@ -492,7 +515,10 @@ impl Model {
             Parent::Ground => {}
             Parent::Body(b) => {
                 if b.0 >= self.bodies.len() {
-                    return Err(Error::UnknownHandle { kind: "body", index: b.0 });
+                    return Err(Error::UnknownHandle {
+                        kind: "body",
+                        index: b.0,
+                    });
                 }
             }
             Parent::Flexible { body, interface } => {
@@ -501,7 +527,10 @@ impl Model {
                     index: body.0,
                 })?;
                 if interface >= f.positions.len() {
-                    return Err(Error::UnknownHandle { kind: "interface", index: interface });
+                    return Err(Error::UnknownHandle {
+                        kind: "interface",
+                        index: interface,
+                    });
                 }
             }
         }
@@ -521,12 +550,19 @@ impl Model {
     /// negative mass, inertia or unbalance data.
     pub fn insert_drum(&mut self, drum: Drum) -> Result<DrumHandle> {
         if drum.carrier.0 >= self.bodies.len() {
-            return Err(Error::UnknownHandle { kind: "body", index: drum.carrier.0 });
+            return Err(Error::UnknownHandle {
+                kind: "body",
+                index: drum.carrier.0,
+            });
         }
         if drum.mass < 0.0 || drum.axial_inertia < 0.0 || drum.transverse_inertia < 0.0 {
             return Err(invalid("drum", "mass and inertia must be non-negative"));
         }
-        if drum.unbalances.iter().any(|u| u.mass < 0.0 || u.radius < 0.0) {
+        if drum
+            .unbalances
+            .iter()
+            .any(|u| u.mass < 0.0 || u.radius < 0.0)
+        {
             return Err(invalid("unbalance", "mass and radius must be non-negative"));
         }
         self.drums.push(drum);
@@ -544,12 +580,18 @@ impl Model {
         let (i, j) = e.markers();
         for m in [i, j] {
             if m.0 >= self.markers.len() {
-                return Err(Error::UnknownHandle { kind: "marker", index: m.0 });
+                return Err(Error::UnknownHandle {
+                    kind: "marker",
+                    index: m.0,
+                });
             }
         }
         let cfg = self.initial_config();
         let zero = vec![0.0; self.n_dofs()];
-        let (ki, kj) = (self.marker_kin(&cfg, &zero, i), self.marker_kin(&cfg, &zero, j));
+        let (ki, kj) = (
+            self.marker_kin(&cfg, &zero, i),
+            self.marker_kin(&cfg, &zero, j),
+        );
         e.resolve(&ki, &kj)?;
         self.elements.push(e);
         Ok(ElementHandle(self.elements.len() - 1))
@@ -612,7 +654,9 @@ impl Model {
                     }
                 }
                 let th = Vector3::new(d[3], d[4], d[5]);
-                let rr = UnitQuaternion::from_scaled_axis(th).to_rotation_matrix().into_inner();
+                let rr = UnitQuaternion::from_scaled_axis(th)
+                    .to_rotation_matrix()
+                    .into_inner();
                 Kin {
                     r: f.positions[interface] + Vector3::new(d[0], d[1], d[2]),
                     rot: rr * local,
@@ -625,7 +669,14 @@ impl Model {
 
     /// Adds a world force `f` and world moment `t` acting at marker `m` to the generalised
     /// force vector `g`.
-    pub(crate) fn apply_at(&self, cfg: &Config, m: MarkerHandle, f: Vector3<f64>, t: Vector3<f64>, g: &mut [f64]) {
+    pub(crate) fn apply_at(
+        &self,
+        cfg: &Config,
+        m: MarkerHandle,
+        f: Vector3<f64>,
+        t: Vector3<f64>,
+        g: &mut [f64],
+    ) {
         let mk = &self.markers[m.0];
         match mk.parent {
             Parent::Ground => {}
@@ -658,7 +709,11 @@ impl Model {
     /// (mass, damping, stiffness).
     pub fn flexible_matrices(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         let n = self.n_flex;
-        let (mut m, mut c, mut k) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+        let (mut m, mut c, mut k) = (
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+        );
         for f in &self.flex {
             let (o, s) = (f.offset, f.m.nrows());
             m.view_mut((o, o), (s, s)).copy_from(&f.m);
@@ -694,4 +749,3 @@ pub(crate) fn quat_log(q: &UnitQuaternion<f64>) -> Vector3<f64> {
 pub fn diag6(d: [f64; 6]) -> Matrix6<f64> {
     Matrix6::from_diagonal(&nalgebra::Vector6::from_row_slice(&d))
 }
-

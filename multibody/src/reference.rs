@@ -118,9 +118,11 @@ pub fn planar_lagrange_model(p: &PlanarParams) -> PlanarModel {
 pub fn planar_damper_elongations(p: &PlanarParams, b1: f64, q: Vector3<f64>) -> (f64, f64) {
     let (l, a, a1, hh, b) = (p.l, p.alpha, p.alpha1, p.h + p.h1, p.b);
     let (t1, t6, d1) = (q[0], q[1], q[2]);
-    let d3 = (b1 - b) * a1.sin() - d1 * (a + a1).cos() + l * ((a + a1).cos() - (a + a1 + t1).cos())
+    let d3 = (b1 - b) * a1.sin() - d1 * (a + a1).cos()
+        + l * ((a + a1).cos() - (a + a1 + t1).cos())
         + hh * (a1.cos() - (a1 + t6).cos());
-    let d4 = (b1 + b) * a1.sin() - d1 * (a - a1).cos() + l * ((a - a1).cos() - (a - a1 + t1).cos())
+    let d4 = (b1 + b) * a1.sin() - d1 * (a - a1).cos()
+        + l * ((a - a1).cos() - (a - a1 + t1).cos())
         + hh * (a1.cos() - (t6 - a1).cos())
         + 2.0 * b * (t6 - a1).sin();
     (d3, d4)
@@ -130,7 +132,14 @@ pub fn planar_damper_elongations(p: &PlanarParams, b1: f64, q: Vector3<f64>) -> 
 /// (reference study Eq. 28): `B = (m e / M) λ² / √((1 − λ²)² + (2ζλ)²)` with
 /// `λ = ω/ω_n`, `ω_n = √(k/M)`, `ζ = c / (2 M ω_n)` (Eq. 29); `M` is the total suspended
 /// mass including `m`. Units: kg, N/m, N·s/m, kg, m, rad/s → m.
-pub fn unbalance_sdof_amplitude(total_mass: f64, k: f64, c: f64, m: f64, e: f64, omega: f64) -> f64 {
+pub fn unbalance_sdof_amplitude(
+    total_mass: f64,
+    k: f64,
+    c: f64,
+    m: f64,
+    e: f64,
+    omega: f64,
+) -> f64 {
     let wn = (k / total_mass).sqrt();
     let zeta = c / (2.0 * total_mass * wn);
     let l = omega / wn;

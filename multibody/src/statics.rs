@@ -52,7 +52,13 @@ pub struct Equilibrium {
     pub preloads: Vec<ElementOutput>,
 }
 
-pub(crate) fn tangent(model: &Model, cfg: &Config, t: f64, mode: DrumMode, eps: f64) -> DMatrix<f64> {
+pub(crate) fn tangent(
+    model: &Model,
+    cfg: &Config,
+    t: f64,
+    mode: DrumMode,
+    eps: f64,
+) -> DMatrix<f64> {
     let n = model.n_dofs();
     let zero = vec![0.0; n];
     let mut k = DMatrix::zeros(n, n);
@@ -83,7 +89,11 @@ fn norm_inf(v: &[f64]) -> f64 {
 /// # Errors
 /// [`Error::Singular`] when the tangent stiffness is singular (an unrestrained body),
 /// [`Error::EquilibriumNotConverged`] when Newton fails.
-pub fn static_equilibrium(model: &Model, start: &Config, opts: &EquilibriumOptions) -> Result<Equilibrium> {
+pub fn static_equilibrium(
+    model: &Model,
+    start: &Config,
+    opts: &EquilibriumOptions,
+) -> Result<Equilibrium> {
     let n = model.n_dofs();
     let zero = vec![0.0; n];
     let weight: f64 = model.bodies.iter().map(|b| b.mass).sum::<f64>() * model.gravity.norm()

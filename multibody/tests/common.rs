@@ -32,13 +32,19 @@ pub fn sdof(total_mass: f64, k: f64, c: f64, m: f64, e: f64, profile: SpeedProfi
                 .build(),
         )
         .unwrap();
-    let top = model.insert_marker(Marker::ground(Vector3::new(0.0, 0.5, 0.0))).unwrap();
-    let com = model.insert_marker(Marker::body(body, Vector3::zeros())).unwrap();
+    let top = model
+        .insert_marker(Marker::ground(Vector3::new(0.0, 0.5, 0.0)))
+        .unwrap();
+    let com = model
+        .insert_marker(Marker::body(body, Vector3::zeros()))
+        .unwrap();
     let spring = model
         .insert_element(Spring::new(top, com, k).preload(total_mass * g))
         .unwrap();
     model.insert_element(Damper::new(top, com, c)).unwrap();
-    let gnd = model.insert_marker(Marker::ground(Vector3::zeros())).unwrap();
+    let gnd = model
+        .insert_marker(Marker::ground(Vector3::zeros()))
+        .unwrap();
     model
         .insert_element(
             Bushing::new(gnd, com)
@@ -54,9 +60,5 @@ pub fn sdof(total_mass: f64, k: f64, c: f64, m: f64, e: f64, profile: SpeedProfi
                 .build(),
         )
         .unwrap();
-    Sdof {
-        model,
-        com,
-        spring,
-    }
+    Sdof { model, com, spring }
 }

@@ -8,19 +8,37 @@ fn unbalance_and_rotor_inertial_forces_match_kinematics() {
     let mut model = Model::new();
     model.gravity = Vector3::zeros();
     let (mb, jb) = (10.0, Vector3::new(0.3, 0.4, 0.5));
-    let body = model.insert_body(RigidBodyBuilder::new(mb).principal_inertia(jb).build()).unwrap();
-    let profile = SpeedProfile::from_rpm(&[(0.0, 0.0), (2.0, 900.0), (4.0, 400.0)], Interpolation::MonotoneCubic).unwrap();
+    let body = model
+        .insert_body(RigidBodyBuilder::new(mb).principal_inertia(jb).build())
+        .unwrap();
+    let profile = SpeedProfile::from_rpm(
+        &[(0.0, 0.0), (2.0, 900.0), (4.0, 400.0)],
+        Interpolation::MonotoneCubic,
+    )
+    .unwrap();
     let (ja, jt) = (0.15, 0.09);
     let center = Vector3::new(0.05, -0.02, 0.01);
     let axis = Vector3::new(1.0, 0.1, -0.05).normalize();
     let ub = Unbalance::new(0.3, 0.235).axial(0.12).phase(0.7);
     model
-        .insert_drum(DrumBuilder::new(body, profile.clone()).center(center).axis(axis).inertia(ja, jt).mass(2.0).unbalance(ub).build())
+        .insert_drum(
+            DrumBuilder::new(body, profile.clone())
+                .center(center)
+                .axis(axis)
+                .inertia(ja, jt)
+                .mass(2.0)
+                .unbalance(ub)
+                .build(),
+        )
         .unwrap();
     let drum = model.drums()[0].clone();
     let (u1, u2) = drum.transverse_axes();
     // prescribed tub motion: x(t) = x0 + v0 t + a0 t²/2, R(t) = R0 exp(ω0 t) (ω0 body axes)
-    let (x0, v0, a0) = (Vector3::new(0.1, 0.2, 0.3), Vector3::new(0.5, -0.3, 0.2), Vector3::new(1.0, 2.0, -1.5));
+    let (x0, v0, a0) = (
+        Vector3::new(0.1, 0.2, 0.3),
+        Vector3::new(0.5, -0.3, 0.2),
+        Vector3::new(1.0, 2.0, -1.5),
+    );
     let r0 = UnitQuaternion::from_scaled_axis(Vector3::new(0.2, -0.4, 0.3));
     let w0 = Vector3::new(1.5, -2.0, 0.7);
     let rot = |t: f64| r0 * UnitQuaternion::from_scaled_axis(w0 * t);
@@ -31,7 +49,8 @@ fn unbalance_and_rotor_inertial_forces_match_kinematics() {
     };
     let r_unb = |t: f64| pos(t) + rot(t) * p_unb(t);
     let r_drum = |t: f64| pos(t) + rot(t) * center;
-    let id = axis * axis.transpose() * ja + (nalgebra::Matrix3::identity() - axis * axis.transpose()) * jt;
+    let id = axis * axis.transpose() * ja
+        + (nalgebra::Matrix3::identity() - axis * axis.transpose()) * jt;
     let h_rotor = |t: f64| rot(t) * (id * (w0 + profile.speed(t) * axis)); // world
     for t in [0.3, 1.1, 2.5, 3.7] {
         let cfg = Config {
@@ -46,7 +65,8 @@ fn unbalance_and_rotor_inertial_forces_match_kinematics() {
         model.residual(&cfg, &u, &ud, t, DrumMode::Profile, &mut r);
         // expected: body part + point masses m r̈ + rotor dH/dt, by finite differences
         let dt = 2e-5;
-        let acc = |f: &dyn Fn(f64) -> Vector3<f64>| (f(t + dt) - 2.0 * f(t) + f(t - dt)) / (dt * dt);
+        let acc =
+            |f: &dyn Fn(f64) -> Vector3<f64>| (f(t + dt) - 2.0 * f(t) + f(t - dt)) / (dt * dt);
         let f_unb = ub.mass * acc(&r_unb);
         let f_drum = 2.0 * acc(&r_drum);
         let force = mb * a0 + f_unb + f_drum;
@@ -57,8 +77,18 @@ fn unbalance_and_rotor_inertial_forces_match_kinematics() {
             + center.cross(&(rt * f_drum))
             + rt * hdot;
         for k in 0..3 {
-            assert!((r[k] - force[k]).abs() < 1e-5 * force.norm(), "t {t} force {k}: {} vs {}", r[k], force[k]);
-            assert!((r[3 + k] - moment[k]).abs() < 1e-5 * moment.norm(), "t {t} moment {k}: {} vs {}", r[3 + k], moment[k]);
+            assert!(
+                (r[k] - force[k]).abs() < 1e-5 * force.norm(),
+                "t {t} force {k}: {} vs {}",
+                r[k],
+                force[k]
+            );
+            assert!(
+                (r[3 + k] - moment[k]).abs() < 1e-5 * moment.norm(),
+                "t {t} moment {k}: {} vs {}",
+                r[3 + k],
+                moment[k]
+            );
         }
     }
 }
@@ -67,7 +97,11 @@ fn unbalance_and_rotor_inertial_forces_match_kinematics() {
 fn averaged_unbalance_mass_matrix() {
     let mut model = Model::new();
     let body = model
-        .insert_body(RigidBodyBuilder::new(30.0).principal_inertia(Vector3::new(1.0, 1.0, 1.0)).build())
+        .insert_body(
+            RigidBodyBuilder::new(30.0)
+                .principal_inertia(Vector3::new(1.0, 1.0, 1.0))
+                .build(),
+        )
         .unwrap();
     let (m, e, a) = (0.3, 0.235, 0.1);
     model
@@ -77,10 +111,20 @@ fn averaged_unbalance_mass_matrix() {
                 .build(),
         )
         .unwrap();
-    let g = model.insert_marker(Marker::ground(Vector3::zeros())).unwrap();
-    let c = model.insert_marker(Marker::body(body, Vector3::zeros())).unwrap();
-    model.insert_element(Bushing::new(g, c).stiffness(diag6([1e4; 6]))).unwrap();
-    let lin = linearize(&model, &model.initial_config(), &LinearizeOptions::default());
+    let g = model
+        .insert_marker(Marker::ground(Vector3::zeros()))
+        .unwrap();
+    let c = model
+        .insert_marker(Marker::body(body, Vector3::zeros()))
+        .unwrap();
+    model
+        .insert_element(Bushing::new(g, c).stiffness(diag6([1e4; 6])))
+        .unwrap();
+    let lin = linearize(
+        &model,
+        &model.initial_config(),
+        &LinearizeOptions::default(),
+    );
     // translations: 30 + m; about the axis X: 1 + m e²; across: 1 + m e²/2 + m a²
     assert!((lin.m[(1, 1)] - 30.3).abs() < 1e-12);
     assert!((lin.m[(3, 3)] - (1.0 + m * e * e)).abs() < 1e-12);
@@ -93,14 +137,28 @@ fn averaged_unbalance_mass_matrix() {
 fn gyroscopic_matrix_is_skew_and_proportional_to_axial_inertia() {
     let mut model = Model::new();
     let body = model
-        .insert_body(RigidBodyBuilder::new(30.0).principal_inertia(Vector3::new(1.0, 1.2, 1.3)).build())
+        .insert_body(
+            RigidBodyBuilder::new(30.0)
+                .principal_inertia(Vector3::new(1.0, 1.2, 1.3))
+                .build(),
+        )
         .unwrap();
     model
-        .insert_drum(DrumBuilder::new(body, SpeedProfile::constant_rpm(0.0)).inertia(0.4, 0.2).build())
+        .insert_drum(
+            DrumBuilder::new(body, SpeedProfile::constant_rpm(0.0))
+                .inertia(0.4, 0.2)
+                .build(),
+        )
         .unwrap();
-    let g = model.insert_marker(Marker::ground(Vector3::zeros())).unwrap();
-    let c = model.insert_marker(Marker::body(body, Vector3::zeros())).unwrap();
-    model.insert_element(Bushing::new(g, c).stiffness(diag6([1e4; 6]))).unwrap();
+    let g = model
+        .insert_marker(Marker::ground(Vector3::zeros()))
+        .unwrap();
+    let c = model
+        .insert_marker(Marker::body(body, Vector3::zeros()))
+        .unwrap();
+    model
+        .insert_element(Bushing::new(g, c).stiffness(diag6([1e4; 6])))
+        .unwrap();
     let lin = linearize(
         &model,
         &model.initial_config(),

@@ -6,7 +6,11 @@ fn two_bodies() -> (Model, MarkerHandle, MarkerHandle) {
     let mut model = Model::new();
     model.gravity = Vector3::zeros();
     let a = model
-        .insert_body(RigidBodyBuilder::new(2.0).principal_inertia(Vector3::new(0.1, 0.2, 0.3)).build())
+        .insert_body(
+            RigidBodyBuilder::new(2.0)
+                .principal_inertia(Vector3::new(0.1, 0.2, 0.3))
+                .build(),
+        )
         .unwrap();
     let b = model
         .insert_body(
@@ -17,9 +21,15 @@ fn two_bodies() -> (Model, MarkerHandle, MarkerHandle) {
         )
         .unwrap();
     let i = model
-        .insert_marker(Marker::body(a, Vector3::new(0.1, -0.05, 0.02)).with_orientation(UnitQuaternion::from_scaled_axis(Vector3::new(0.1, 0.2, 0.3))))
+        .insert_marker(
+            Marker::body(a, Vector3::new(0.1, -0.05, 0.02)).with_orientation(
+                UnitQuaternion::from_scaled_axis(Vector3::new(0.1, 0.2, 0.3)),
+            ),
+        )
         .unwrap();
-    let j = model.insert_marker(Marker::body(b, Vector3::new(-0.1, 0.04, 0.03))).unwrap();
+    let j = model
+        .insert_marker(Marker::body(b, Vector3::new(-0.1, 0.04, 0.03)))
+        .unwrap();
     (model, i, j)
 }
 
@@ -55,15 +65,25 @@ fn action_reaction_balance_for_all_elements() {
     for kind in 0..4 {
         let (mut model, i, j) = two_bodies();
         match kind {
-            0 => model.insert_element(Spring::new(i, j, 800.0).free_length(0.2)).map(|_| ()),
+            0 => model
+                .insert_element(Spring::new(i, j, 800.0).free_length(0.2))
+                .map(|_| ()),
             1 => model.insert_element(Damper::new(i, j, 50.0)).map(|_| ()),
-            2 => model.insert_element(FrictionDamper::new(i, j, 30.0, 0.002).viscous(5.0)).map(|_| ()),
-            _ => model.insert_element(Bushing::new(i, j).stiffness(k6).damping(c6)).map(|_| ()),
+            2 => model
+                .insert_element(FrictionDamper::new(i, j, 30.0, 0.002).viscous(5.0))
+                .map(|_| ()),
+            _ => model
+                .insert_element(Bushing::new(i, j).stiffness(k6).damping(c6))
+                .map(|_| ()),
         }
         .unwrap();
-        let d = [0.01, -0.02, 0.03, 0.1, -0.2, 0.15, -0.03, 0.02, 0.01, -0.1, 0.05, 0.2];
+        let d = [
+            0.01, -0.02, 0.03, 0.1, -0.2, 0.15, -0.03, 0.02, 0.01, -0.1, 0.05, 0.2,
+        ];
         let cfg = model.initial_config().retract(&d);
-        let u = [0.1, 0.2, -0.1, 0.5, -0.3, 0.2, -0.2, 0.1, 0.3, -0.4, 0.6, 0.1];
+        let u = [
+            0.1, 0.2, -0.1, 0.5, -0.3, 0.2, -0.2, 0.1, 0.3, -0.4, 0.6, 0.1,
+        ];
         let (f, m) = net(&model, &cfg, &u);
         assert!(f.norm() < 1e-10, "kind {kind}: net force {f}");
         assert!(m.norm() < 1e-10, "kind {kind}: net moment {m}");
@@ -74,8 +94,12 @@ fn action_reaction_balance_for_all_elements() {
 fn line_laws_and_preloads() {
     let (mut model, i, j) = two_bodies();
     let table = vec![(-0.1, -50.0), (0.0, 0.0), (0.02, 100.0), (0.1, 900.0)];
-    let s = model.insert_element(Spring::new(i, j, 0.0).table(table.clone()).preload(500.0)).unwrap();
-    let fr = model.insert_element(FrictionDamper::new(i, j, 40.0, 0.003).viscous(2.0)).unwrap();
+    let s = model
+        .insert_element(Spring::new(i, j, 0.0).table(table.clone()).preload(500.0))
+        .unwrap();
+    let fr = model
+        .insert_element(FrictionDamper::new(i, j, 40.0, 0.003).viscous(2.0))
+        .unwrap();
     let cfg = model.initial_config();
     let zero = vec![0.0; 12];
     let out = model.element_output(&cfg, &zero, s);
@@ -102,8 +126,24 @@ fn line_laws_and_preloads() {
 fn invalid_parameters_are_rejected() {
     let (mut model, i, j) = two_bodies();
     assert!(model.insert_element(Damper::new(i, j, -1.0)).is_err());
-    assert!(model.insert_element(FrictionDamper::new(i, j, 1.0, 0.0)).is_err());
-    assert!(model.insert_element(Spring::new(i, j, 1.0).table(vec![(0.0, 0.0), (0.0, 1.0)])).is_err());
-    assert!(model.insert_body(RigidBodyBuilder::new(-1.0).build()).is_err());
-    assert!(model.insert_body(RigidBodyBuilder::new(1.0).build()).is_err()); // zero inertia
+    assert!(
+        model
+            .insert_element(FrictionDamper::new(i, j, 1.0, 0.0))
+            .is_err()
+    );
+    assert!(
+        model
+            .insert_element(Spring::new(i, j, 1.0).table(vec![(0.0, 0.0), (0.0, 1.0)]))
+            .is_err()
+    );
+    assert!(
+        model
+            .insert_body(RigidBodyBuilder::new(-1.0).build())
+            .is_err()
+    );
+    assert!(
+        model
+            .insert_body(RigidBodyBuilder::new(1.0).build())
+            .is_err()
+    ); // zero inertia
 }

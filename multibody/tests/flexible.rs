@@ -12,18 +12,50 @@ pub fn beam(ne: usize, nm: usize, zeta: f64) -> ModalBody {
     let l = len / ne as f64;
     let n = 2 * ne; // base clamped
     let (mut k, mut m) = (DMatrix::<f64>::zeros(n, n), DMatrix::<f64>::zeros(n, n));
-    let ke = DMatrix::from_row_slice(4, 4, &[
-        12.0, 6.0 * l, -12.0, 6.0 * l,
-        6.0 * l, 4.0 * l * l, -6.0 * l, 2.0 * l * l,
-        -12.0, -6.0 * l, 12.0, -6.0 * l,
-        6.0 * l, 2.0 * l * l, -6.0 * l, 4.0 * l * l,
-    ]) * (ei / l.powi(3));
-    let me = DMatrix::from_row_slice(4, 4, &[
-        156.0, 22.0 * l, 54.0, -13.0 * l,
-        22.0 * l, 4.0 * l * l, 13.0 * l, -3.0 * l * l,
-        54.0, 13.0 * l, 156.0, -22.0 * l,
-        -13.0 * l, -3.0 * l * l, -22.0 * l, 4.0 * l * l,
-    ]) * (rho_a * l / 420.0);
+    let ke = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            12.0,
+            6.0 * l,
+            -12.0,
+            6.0 * l,
+            6.0 * l,
+            4.0 * l * l,
+            -6.0 * l,
+            2.0 * l * l,
+            -12.0,
+            -6.0 * l,
+            12.0,
+            -6.0 * l,
+            6.0 * l,
+            2.0 * l * l,
+            -6.0 * l,
+            4.0 * l * l,
+        ],
+    ) * (ei / l.powi(3));
+    let me = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            156.0,
+            22.0 * l,
+            54.0,
+            -13.0 * l,
+            22.0 * l,
+            4.0 * l * l,
+            13.0 * l,
+            -3.0 * l * l,
+            54.0,
+            13.0 * l,
+            156.0,
+            -22.0 * l,
+            -13.0 * l,
+            -3.0 * l * l,
+            -22.0 * l,
+            4.0 * l * l,
+        ],
+    ) * (rho_a * l / 420.0);
     for e in 0..ne {
         let dofs: Vec<Option<usize>> = (0..4).map(|a| (2 * e + a).checked_sub(2)).collect();
         for a in 0..4 {
@@ -41,7 +73,9 @@ pub fn beam(ne: usize, nm: usize, zeta: f64) -> ModalBody {
     let eig = a.symmetric_eigen();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&x, &y| eig.eigenvalues[x].total_cmp(&eig.eigenvalues[y]));
-    let phi = DMatrix::from_fn(n, nm, |r, c| (linv.transpose() * eig.eigenvectors.column(order[c]))[r]);
+    let phi = DMatrix::from_fn(n, nm, |r, c| {
+        (linv.transpose() * eig.eigenvectors.column(order[c]))[r]
+    });
     let w: Vec<f64> = (0..nm).map(|c| eig.eigenvalues[order[c]].sqrt()).collect();
     let rows_at = |node: usize| {
         let mut r = DMatrix::zeros(6, nm);
@@ -54,8 +88,14 @@ pub fn beam(ne: usize, nm: usize, zeta: f64) -> ModalBody {
     ModalBody {
         mass: DMatrix::identity(nm, nm),
         stiffness: DMatrix::from_diagonal(&DVector::from_iterator(nm, w.iter().map(|x| x * x))),
-        damping: DMatrix::from_diagonal(&DVector::from_iterator(nm, w.iter().map(|x| 2.0 * zeta * x))),
-        positions: vec![Vector3::new(0.0, len, 0.0), Vector3::new(0.0, 0.5 * len * (ne / 2 * 2) as f64 / ne as f64, 0.0)],
+        damping: DMatrix::from_diagonal(&DVector::from_iterator(
+            nm,
+            w.iter().map(|x| 2.0 * zeta * x),
+        )),
+        positions: vec![
+            Vector3::new(0.0, len, 0.0),
+            Vector3::new(0.0, 0.5 * len * (ne / 2 * 2) as f64 / ne as f64, 0.0),
+        ],
         rows: vec![rows_at(ne), rows_at(ne / 2)],
     }
 }
@@ -68,7 +108,11 @@ fn beam_modes_are_reproduced() {
     assert!(rel(fb.stiffness[(0, 0)].sqrt(), w1) < 1e-4);
     let mut model = Model::new();
     model.insert_flexible(&fb).unwrap();
-    let lin = linearize(&model, &model.initial_config(), &LinearizeOptions::default());
+    let lin = linearize(
+        &model,
+        &model.initial_config(),
+        &LinearizeOptions::default(),
+    );
     let modes = lin.modes().unwrap();
     for (md, k) in modes.iter().zip(0..4) {
         let w = fb.stiffness[(k, k)].sqrt();
@@ -85,14 +129,27 @@ fn bushing_coupled_rigid_body_matches_assembled_reference() {
     model.gravity = Vector3::zeros();
     let (mb, jb) = (1.5, Vector3::new(0.02, 0.03, 0.04));
     let body = model
-        .insert_body(RigidBodyBuilder::new(mb).principal_inertia(jb).position(fb.positions[0]).build())
+        .insert_body(
+            RigidBodyBuilder::new(mb)
+                .principal_inertia(jb)
+                .position(fb.positions[0])
+                .build(),
+        )
         .unwrap();
     let fh = model.insert_flexible(&fb).unwrap();
     let tip = model.insert_marker(Marker::flexible(fh, 0)).unwrap();
-    let bm = model.insert_marker(Marker::body(body, Vector3::zeros())).unwrap();
+    let bm = model
+        .insert_marker(Marker::body(body, Vector3::zeros()))
+        .unwrap();
     let kb = diag6([4e3, 5e3, 6e3, 30.0, 40.0, 50.0]);
-    model.insert_element(Bushing::new(tip, bm).stiffness(kb)).unwrap();
-    let lin = linearize(&model, &model.initial_config(), &LinearizeOptions::default());
+    model
+        .insert_element(Bushing::new(tip, bm).stiffness(kb))
+        .unwrap();
+    let lin = linearize(
+        &model,
+        &model.initial_config(),
+        &LinearizeOptions::default(),
+    );
     // reference: [M_b 0; 0 I], K = [K_b, −K_b Φ; −Φᵀ K_b, K_q + Φᵀ K_b Φ]
     let n = 6 + nm;
     let phi = &fb.rows[0];
@@ -113,7 +170,11 @@ fn bushing_coupled_rigid_body_matches_assembled_reference() {
     assert!(dk.max() < 1e-9 * k.abs().max(), "{dk:.3e}");
     assert!((&lin.m - &m).abs().max() < 1e-12);
     // frequencies of the reference by a symmetric eigen-solve
-    let minv_sqrt = DMatrix::from_fn(n, n, |r, c| if r == c { 1.0 / m[(r, r)].sqrt() } else { 0.0 });
+    let minv_sqrt = DMatrix::from_fn(
+        n,
+        n,
+        |r, c| if r == c { 1.0 / m[(r, r)].sqrt() } else { 0.0 },
+    );
     let mut wref: Vec<f64> = (&minv_sqrt * &k * &minv_sqrt)
         .symmetric_eigen()
         .eigenvalues
@@ -122,11 +183,25 @@ fn bushing_coupled_rigid_body_matches_assembled_reference() {
         .collect();
     wref.sort_by(f64::total_cmp);
     let modes = lin.modes().unwrap();
-    let mut wlin: Vec<f64> = (&minv_sqrt * &lin.k * &minv_sqrt).symmetric_eigen().eigenvalues.iter().map(|l| l.sqrt() / (2.0 * PI)).collect();
+    let mut wlin: Vec<f64> = (&minv_sqrt * &lin.k * &minv_sqrt)
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .map(|l| l.sqrt() / (2.0 * PI))
+        .collect();
     wlin.sort_by(f64::total_cmp);
-    eprintln!("{:?}\n{:?}\n{:?}", wref, wlin, modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>());
+    eprintln!(
+        "{:?}\n{:?}\n{:?}",
+        wref,
+        wlin,
+        modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>()
+    );
     assert_eq!(modes.len(), n);
     for (md, f) in modes.iter().zip(&wref) {
-        assert!(rel(md.frequency_hz, *f) < 1e-8, "{} vs {f}", md.frequency_hz);
+        assert!(
+            rel(md.frequency_hz, *f) < 1e-8,
+            "{} vs {f}",
+            md.frequency_hz
+        );
     }
 }

@@ -42,7 +42,9 @@ fn run(model: &Model, h: f64, t_end: f64, rho: f64) -> State {
 }
 
 fn err(a: &State, b: &State) -> f64 {
-    let dw = (0..6).map(|k| (a.velocity[k] - b.velocity[k]).abs()).fold(0.0, f64::max);
+    let dw = (0..6)
+        .map(|k| (a.velocity[k] - b.velocity[k]).abs())
+        .fold(0.0, f64::max);
     let dr = 2.0 * (a.config.rot[0] * b.config.rot[0].inverse()).imag().norm();
     dw.max(dr)
 }
@@ -64,9 +66,14 @@ fn torque_free_second_order_and_conservation() {
         velocity: model.initial_velocity(),
         acceleration: vec![0.0; 6],
     };
-    let (e0, h0) = (model.kinetic_energy(&s0), model.angular_momentum(&s0).norm());
+    let (e0, h0) = (
+        model.kinetic_energy(&s0),
+        model.angular_momentum(&s0).norm(),
+    );
     let mut prev: Option<(f64, f64, f64)> = None;
-    eprintln!("| h (s) | global error | ratio | energy rel drift | ratio | |H| rel drift | ratio |");
+    eprintln!(
+        "| h (s) | global error | ratio | energy rel drift | ratio | |H| rel drift | ratio |"
+    );
     for h in [0.02, 0.01, 0.005, 0.0025] {
         let s = run(&model, h, t_end, 0.9);
         let e = err(&s, &reference);
@@ -87,7 +94,11 @@ fn torque_free_second_order_and_conservation() {
         prev = Some((e, de, dh));
     }
     // the body did flip: the intermediate axis reversed its direction once
-    assert!(reference.velocity[4] < 0.0, "ω_y at the end {}", reference.velocity[4]);
+    assert!(
+        reference.velocity[4] < 0.0,
+        "ω_y at the end {}",
+        reference.velocity[4]
+    );
     // free translation is exact
     assert!((reference.config.x[0].x - 0.1 * t_end).abs() < 1e-12);
     let _ = UnitQuaternion::<f64>::identity();
@@ -120,7 +131,10 @@ fn adaptive_steps_track_the_fixed_step_solution() {
     )
     .unwrap();
     let e = err(&sim.final_state, &reference);
-    eprintln!("adaptive: {} steps, {} rejected, error {e:.2e}", sim.stats.steps, sim.stats.rejected_steps);
+    eprintln!(
+        "adaptive: {} steps, {} rejected, error {e:.2e}",
+        sim.stats.steps, sim.stats.rejected_steps
+    );
     assert!(e < 1e-3, "error {e}");
     assert!(sim.stats.steps < 4000);
 }

@@ -6,6 +6,7 @@ mod drum;
 mod elements;
 mod flexible;
 mod integrator;
+mod machine;
 mod profile;
 mod reference;
 mod sdof;

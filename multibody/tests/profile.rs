@@ -3,7 +3,11 @@ use multibody::*;
 
 #[test]
 fn linear_profile_angle_is_exact() {
-    let p = SpeedProfile::from_rpm(&[(0.0, 0.0), (10.0, 600.0), (20.0, 600.0)], Interpolation::Linear).unwrap();
+    let p = SpeedProfile::from_rpm(
+        &[(0.0, 0.0), (10.0, 600.0), (20.0, 600.0)],
+        Interpolation::Linear,
+    )
+    .unwrap();
     let w = 600.0 * RPM;
     assert!((p.angle(10.0) - 0.5 * 10.0 * w).abs() < 1e-12);
     assert!((p.angle(15.0) - (5.0 * w + 5.0 * w)).abs() < 1e-10);
@@ -25,7 +29,13 @@ fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
 
 #[test]
 fn cubic_profile_is_monotone_smooth_and_integrated_exactly() {
-    let table = [(0.0, 0.0), (5.0, 60.0), (8.0, 400.0), (12.0, 400.0), (20.0, 1200.0)];
+    let table = [
+        (0.0, 0.0),
+        (5.0, 60.0),
+        (8.0, 400.0),
+        (12.0, 400.0),
+        (20.0, 1200.0),
+    ];
     let p = SpeedProfile::from_rpm(&table, Interpolation::MonotoneCubic).unwrap();
     let mut prev = -1.0;
     for i in 0..=4000 {
@@ -41,7 +51,10 @@ fn cubic_profile_is_monotone_smooth_and_integrated_exactly() {
     // acceleration is the derivative of the speed, continuous across knots
     for t in [2.0, 5.0, 7.9, 8.0, 13.0, 19.0] {
         let d = (p.speed(t + 1e-6) - p.speed(t - 1e-6)) / 2e-6;
-        assert!((p.evaluate(t).2 - d).abs() < 1e-5 * (1.0 + d.abs()), "t = {t}");
+        assert!(
+            (p.evaluate(t).2 - d).abs() < 1e-5 * (1.0 + d.abs()),
+            "t = {t}"
+        );
     }
     // the angle is the integral of the speed (Simpson is exact for the cubic pieces)
     for t in [3.0, 5.0, 9.5, 20.0, 23.0] {
@@ -57,7 +70,11 @@ fn cubic_profile_is_monotone_smooth_and_integrated_exactly() {
         if t > 20.0 {
             exact += (t - 20.0) * 1200.0 * RPM;
         }
-        assert!((p.angle(t) - exact).abs() < 1e-9 * exact.max(1.0), "t = {t}: {} vs {exact}", p.angle(t));
+        assert!(
+            (p.angle(t) - exact).abs() < 1e-9 * exact.max(1.0),
+            "t = {t}: {} vs {exact}",
+            p.angle(t)
+        );
     }
 }
 

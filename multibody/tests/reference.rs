@@ -52,5 +52,9 @@ fn damping_matrix_is_the_dissipation_hessian() {
     };
     let (g3, g4) = (grad(0), grad(1));
     let c: Matrix3<f64> = p.c * (g3 * g3.transpose() + g4 * g4.transpose());
-    assert!((c - pm.c).abs().max() < 1e-7 * pm.c.abs().max(), "{c} vs {}", pm.c);
+    assert!(
+        (c - pm.c).abs().max() < 1e-7 * pm.c.abs().max(),
+        "{c} vs {}",
+        pm.c
+    );
 }

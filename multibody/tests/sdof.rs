@@ -13,7 +13,12 @@ const MU: f64 = 0.3;
 const E: f64 = 0.235;
 
 fn frf_solver(s: &Sdof, method: FrfMethod) -> FrfSolver {
-    let eq = static_equilibrium(&s.model, &s.model.initial_config(), &EquilibriumOptions::default()).unwrap();
+    let eq = static_equilibrium(
+        &s.model,
+        &s.model.initial_config(),
+        &EquilibriumOptions::default(),
+    )
+    .unwrap();
     let lin = linearize(&s.model, &eq.state.config, &LinearizeOptions::default());
     FrfSolver::new(
         &s.model,
@@ -67,7 +72,11 @@ fn frf_matches_eq28() {
             hi = mid;
         }
     }
-    assert!(rel(0.5 * (lo + hi), fp) < 1e-6, "peak {} vs {fp}", 0.5 * (lo + hi));
+    assert!(
+        rel(0.5 * (lo + hi), fp) < 1e-6,
+        "peak {} vs {fp}",
+        0.5 * (lo + hi)
+    );
     // high-speed limit m e / M
     assert!(rel(at(1e5), MU * E / M) < 1e-6);
 }
@@ -114,11 +123,22 @@ fn constant_speed_transient_matches_frf() {
         .unwrap();
         assert_eq!(sim.values[0].len(), grid.len(), "{:?}", sim.stats);
         let tail = &sim.values[0][4000..];
-        let (mx, mn) = tail.iter().fold((f64::MIN, f64::MAX), |(a, b), &y| (a.max(y), b.min(y)));
+        let (mx, mn) = tail
+            .iter()
+            .fold((f64::MIN, f64::MAX), |(a, b), &y| (a.max(y), b.min(y)));
         let amp = 0.5 * (mx - mn);
-        let frf = frf_solver(&s, FrfMethod::Auto).solve(&[rpm / 60.0]).unwrap().amplitude(0)[0];
-        assert!(rel(amp, frf) < 0.01, "{rpm} rpm: transient {amp} vs FRF {frf}");
-        eprintln!("sdof {rpm} rpm: transient amplitude {amp:.6e} m, FRF {frf:.6e} m, rel {:.2e}", rel(amp, frf));
+        let frf = frf_solver(&s, FrfMethod::Auto)
+            .solve(&[rpm / 60.0])
+            .unwrap()
+            .amplitude(0)[0];
+        assert!(
+            rel(amp, frf) < 0.01,
+            "{rpm} rpm: transient {amp} vs FRF {frf}"
+        );
+        eprintln!(
+            "sdof {rpm} rpm: transient amplitude {amp:.6e} m, FRF {frf:.6e} m, rel {:.2e}",
+            rel(amp, frf)
+        );
     }
 }
 
