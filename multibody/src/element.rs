@@ -13,7 +13,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
-use crate::error::{Result, invalid};
+use crate::error::{Result, invalid, nonneg, positive};
 use crate::model::{Kin, MarkerHandle, rot_log};
 
 /// Force–elongation law of a spring.
@@ -201,6 +201,9 @@ impl Bushing {
 }
 
 /// A force element of a model.
+// The bushing's two 6 × 6 matrices make it the largest variant; elements are stored once
+// per model, so boxing would only add an indirection in the residual loop.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum ForceElement {
@@ -272,7 +275,7 @@ impl ForceElement {
                 let l = (kj.r - ki.r).norm();
                 match &s.law {
                     LineLaw::Linear { k } => {
-                        if !(*k >= 0.0) {
+                        if !nonneg(*k) {
                             return Err(invalid("spring stiffness", "must be non-negative"));
                         }
                     }
@@ -295,12 +298,12 @@ impl ForceElement {
                 };
             }
             ForceElement::Damper(d) => {
-                if !(d.c >= 0.0) {
+                if !nonneg(d.c) {
                     return Err(invalid("damping", "must be non-negative"));
                 }
             }
             ForceElement::Friction(d) => {
-                if !(d.velocity_scale > 0.0) || !(d.friction >= 0.0) || !(d.c >= 0.0) {
+                if !positive(d.velocity_scale) || !nonneg(d.friction) || !nonneg(d.c) {
                     return Err(invalid(
                         "friction damper",
                         "friction, viscous coefficient must be non-negative, velocity scale positive",

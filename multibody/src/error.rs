@@ -72,3 +72,13 @@ pub(crate) fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
         reason: reason.into(),
     }
 }
+
+/// `x ≥ 0` (false for NaN).
+pub(crate) fn nonneg(x: f64) -> bool {
+    x >= 0.0
+}
+
+/// `x > 0` (false for NaN).
+pub(crate) fn positive(x: f64) -> bool {
+    x > 0.0
+}

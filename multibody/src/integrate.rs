@@ -31,7 +31,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::dynamics::{Channel, DrumMode, State};
-use crate::error::{Error, Result, invalid};
+use crate::error::{Error, Result, invalid, positive};
 use crate::model::{Config, Model};
 
 /// Step-size control of [`simulate`].
@@ -342,7 +342,7 @@ pub fn simulate(
         StepControl::Fixed(h) => h,
         StepControl::Adaptive { initial, .. } => initial,
     };
-    if !(h > 0.0) {
+    if !positive(h) {
         return Err(invalid("step", "must be positive"));
     }
     while st.time < t_end - 1e-12 * t_end.abs().max(1.0) {

@@ -28,7 +28,7 @@
 //! for s in [-1.0, 1.0] {
 //!     let top = model.insert_marker(Marker::ground(Vector3::new(0.0, 0.45, 0.3 * s)))?;
 //!     let hook = model.insert_marker(Marker::body(tub, Vector3::new(0.0, 0.15, 0.2 * s)))?;
-//!     model.insert_element(Spring::new(top, hook, 7500.0).free_length(0.25))?;
+//!     model.insert_element(Spring::new(top, hook, 7500.0).free_length(0.3))?;
 //!     let foot = model.insert_marker(Marker::ground(Vector3::new(0.1, -0.45, 0.2 * s)))?;
 //!     let low = model.insert_marker(Marker::body(tub, Vector3::new(0.1, -0.15, 0.2 * s)))?;
 //!     model.insert_element(Damper::new(foot, low, 150.0))?;

@@ -241,8 +241,11 @@ impl Linearization {
     }
 }
 
+/// Eigenvalues and right eigenvectors (columns).
+pub(crate) type EigenPairs = (Vec<Complex<f64>>, DMatrix<Complex<f64>>);
+
 /// Eigenvalues and right eigenvectors of a real square matrix (faer `Mat::eigen`).
-pub(crate) fn eigen(a: &DMatrix<f64>) -> Result<(Vec<Complex<f64>>, DMatrix<Complex<f64>>)> {
+pub(crate) fn eigen(a: &DMatrix<f64>) -> Result<EigenPairs> {
     let n = a.nrows();
     let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
     let ev = fa.eigen().map_err(|_| Error::Eigen)?;
@@ -531,7 +534,7 @@ fn modal_data(
         .map(|(i, j)| (rec[(i, j)] - Complex::new(a[(i, j)], 0.0)).norm())
         .fold(0.0f64, f64::max);
     let an = a.iter().fold(0.0f64, |x, y| x.max(y.abs()));
-    if !(err <= 1e-9 * an) {
+    if err.is_nan() || err > 1e-9 * an {
         return Ok(None);
     }
     let lu = lin.m.clone().lu();
