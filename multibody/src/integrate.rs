@@ -15,18 +15,35 @@
 //!
 //! Newton iterations on `u̇_{n+1}` use the iteration matrix `∂R/∂u̇_{n+1}` (`M + γ' C +
 //! β' K`) by forward differences, kept and reused while the iterations converge
-//! (re-formed when they stall, the step size changes, or after a rejected step).
+//! (re-formed when they stall, the step size changes, after a rejected step, or when
+//! steps keep needing more than two iterations). The predictor extrapolates the
+//! accelerations linearly; iterations stop when the displacement correction, or the
+//! error left after it estimated from the contraction rate, is below
+//! [`GeneralizedAlpha::displacement_tol`].
 //! The method is second-order accurate; `ρ∞ < 1` damps frequencies far above `1/h`.
 //!
 //! Error control estimates the local displacement error by
 //! `h² |β − 1/6| ‖a_{n+1} − a_n‖∞` (Zienkiewicz & Xie 1991).
 //!
-//! Measured global error (tests/integrator.rs, torque-free asymmetric body near its
-//! intermediate axis, t = 2 s, ρ∞ = 0.9, error in ω against a step-h/16 reference):
+//! Measured global error (`tests/integrator.rs`: torque-free asymmetric body, principal
+//! inertia (1, 2, 3) kg·m², ω₀ = (0.05, 2, 0.05) rad/s near the intermediate axis, one
+//! flip by t = 8 s, ρ∞ = 0.9; error = max of the velocity and rotation errors at t = 8 s
+//! against a run with h = 0.02/64 s; drifts relative to the initial values):
 //!
-//! | h (s)  | error ‖ω‖ (rad/s) | ratio |
-//! |--------|-------------------|-------|
-//! | see `cargo test --release -p multibody order -- --nocapture` | | ≈ 4 |
+//! | h (s)  | global error | ratio | energy drift | ratio | ‖H‖ drift | ratio |
+//! |--------|--------------|-------|--------------|-------|-----------|-------|
+//! | 0.02   | 5.507e-4     | –     | 8.796e-8     | –     | 4.386e-8  | –     |
+//! | 0.01   | 1.376e-4     | 4.00  | 2.132e-8     | 4.13  | 1.063e-8  | 4.13  |
+//! | 0.005  | 3.430e-5     | 4.01  | 5.246e-9     | 4.06  | 2.615e-9  | 4.06  |
+//! | 0.0025 | 8.474e-6     | 4.05  | 1.302e-9     | 4.03  | 6.492e-10 | 4.03  |
+//!
+//! Step size: generalised-α is unconditionally stable, so a fixed step is chosen from the
+//! highest frequency to be *resolved* ([`StepControl::from_frequency`], e.g. the 20 Hz
+//! band with 25 steps per period); modes far above it (a cabinet's 40–400 Hz) are then
+//! damped by `ρ∞` rather than followed.
+//!
+//! Output channels are sampled at the user's grid by linear interpolation between the
+//! two surrounding steps (error O(h²), like the method).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -135,6 +152,11 @@ struct Stepper<'a> {
     beta: f64,
     lu: Option<(f64, nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>)>,
     stats: IntegrationStats,
+    /// Accelerations and step of the previous accepted step (for the predictor).
+    prev_acc: Option<(f64, Vec<f64>)>,
+    /// Steps since the iteration matrix was formed, and whether the last step was slow.
+    jac_age: usize,
+    slow_last: bool,
     // scratch
     cfg1: Config,
     u1: Vec<f64>,
@@ -183,6 +205,7 @@ impl<'a> Stepper<'a> {
             }
         }
         self.stats.jacobian_updates += 1;
+        self.jac_age = 0;
         let lu = s.lu();
         if !lu.is_invertible() {
             return Err(Error::Singular {
@@ -197,9 +220,18 @@ impl<'a> Stepper<'a> {
     fn newton(&mut self, st: &State, a: &[f64], h: f64) -> Result<bool> {
         let bp = (1.0 - self.af) / (1.0 - self.am);
         let qscale = h * h * self.beta * bp;
-        self.w.copy_from_slice(&st.acceleration);
+        // predictor: linear extrapolation of the accelerations at constant step
+        match &self.prev_acc {
+            Some((hp, ap)) if *hp == h => {
+                for k in 0..self.n {
+                    self.w[k] = 2.0 * st.acceleration[k] - ap[k];
+                }
+            }
+            _ => self.w.copy_from_slice(&st.acceleration),
+        }
         let mut fresh = false;
-        if self.lu.as_ref().is_none_or(|(hh, _)| *hh != h) {
+        let refresh = self.slow_last && self.jac_age >= 200;
+        if refresh || self.lu.as_ref().is_none_or(|(hh, _)| *hh != h) {
             self.jacobian(st, a, h)?;
             fresh = true;
         }
@@ -224,7 +256,16 @@ impl<'a> Stepper<'a> {
             if !dq.is_finite() {
                 return Ok(false);
             }
-            if dq <= self.opts.displacement_tol {
+            // converged when the correction, or the error left after it as estimated from
+            // the contraction rate θ (θ/(1 − θ)·‖Δ‖, Hairer & Wanner II, IV.8), is below tol
+            let theta = dq / prev;
+            let left = if it > 1 && theta < 1.0 {
+                theta / (1.0 - theta) * dq
+            } else {
+                dq
+            };
+            if dq <= self.opts.displacement_tol || left <= self.opts.displacement_tol {
+                self.slow_last = it > 2;
                 let w = std::mem::take(&mut self.w);
                 self.aux(st, a, h, &w);
                 self.w = w;
@@ -313,6 +354,9 @@ pub fn simulate(
         beta,
         lu: None,
         stats: IntegrationStats::default(),
+        prev_acc: None,
+        jac_age: 0,
+        slow_last: false,
         cfg1: st.config.clone(),
         u1: vec![0.0; n],
         a1: vec![0.0; n],
@@ -389,6 +433,7 @@ pub fn simulate(
         if !accept {
             sp.stats.rejected_steps += 1;
             sp.lu = None;
+            sp.prev_acc = None;
             h = hnext;
             continue;
         }
@@ -396,7 +441,15 @@ pub fn simulate(
         st.time += hs;
         std::mem::swap(&mut st.config, &mut sp.cfg1);
         st.velocity.copy_from_slice(&sp.u1);
+        match &mut sp.prev_acc {
+            Some((hp, ap)) => {
+                *hp = hs;
+                ap.copy_from_slice(&st.acceleration);
+            }
+            None => sp.prev_acc = Some((hs, st.acceleration.clone())),
+        }
         st.acceleration.copy_from_slice(&sp.w);
+        sp.jac_age += 1;
         a.copy_from_slice(&sp.a1);
         sp.stats.steps += 1;
         sample(&st.config, &st.velocity, &mut ynew);

@@ -183,19 +183,6 @@ fn bushing_coupled_rigid_body_matches_assembled_reference() {
         .collect();
     wref.sort_by(f64::total_cmp);
     let modes = lin.modes().unwrap();
-    let mut wlin: Vec<f64> = (&minv_sqrt * &lin.k * &minv_sqrt)
-        .symmetric_eigen()
-        .eigenvalues
-        .iter()
-        .map(|l| l.sqrt() / (2.0 * PI))
-        .collect();
-    wlin.sort_by(f64::total_cmp);
-    eprintln!(
-        "{:?}\n{:?}\n{:?}",
-        wref,
-        wlin,
-        modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>()
-    );
     assert_eq!(modes.len(), n);
     for (md, f) in modes.iter().zip(&wref) {
         assert!(

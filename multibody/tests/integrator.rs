@@ -1,7 +1,7 @@
 //! Generalised-α on a torque-free asymmetric rigid body spinning near its intermediate
 //! axis (the tennis-racket flip): conservation and second-order convergence.
 use multibody::*;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 fn free_body() -> Model {
     let mut model = Model::new();
@@ -49,12 +49,9 @@ fn err(a: &State, b: &State) -> f64 {
     dw.max(dr)
 }
 
-/// Global error at t = 8 s (the body flips once), ρ∞ = 0.9 (printed with
-/// `cargo test --release -p multibody integrator -- --nocapture`):
-///
-/// | h (s) | max error (ω, rotation) | ratio | energy drift | |H| drift |
-/// |-------|-------------------------|-------|--------------|-----------|
-/// | see the test output; the ratios are asserted in [3.5, 4.5] | | | | |
+/// Global error at t = 8 s (the body flips once), ρ∞ = 0.9; the table printed by
+/// `cargo test --release -p multibody torque_free -- --nocapture` is copied into the
+/// module docs of `integrate.rs`. Ratios of successive errors are asserted in [3.5, 4.5].
 #[test]
 fn torque_free_second_order_and_conservation() {
     let model = free_body();
@@ -101,7 +98,6 @@ fn torque_free_second_order_and_conservation() {
     );
     // free translation is exact
     assert!((reference.config.x[0].x - 0.1 * t_end).abs() < 1e-12);
-    let _ = UnitQuaternion::<f64>::identity();
 }
 
 #[test]
