@@ -223,8 +223,8 @@ impl<'a> Stepper<'a> {
         // predictor: linear extrapolation of the accelerations at constant step
         match &self.prev_acc {
             Some((hp, ap)) if *hp == h => {
-                for k in 0..self.n {
-                    self.w[k] = 2.0 * st.acceleration[k] - ap[k];
+                for ((w, a), p) in self.w.iter_mut().zip(&st.acceleration).zip(ap) {
+                    *w = 2.0 * a - p;
                 }
             }
             _ => self.w.copy_from_slice(&st.acceleration),
