@@ -88,8 +88,8 @@ pub enum Quantity {
 /// An output channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Channel {
-    /// Displacement of a marker from its position at insertion (global axes; rotations
-    /// as the rotation vector of `R Rᵣₑ𝒻ᵀ`).
+    /// Displacement of a marker from its pose at insertion (global axes, m; rotations as
+    /// the rotation vector of `R R_refᵀ`, rad).
     Marker {
         /// The marker.
         marker: MarkerHandle,

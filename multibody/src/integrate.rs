@@ -471,6 +471,13 @@ pub fn simulate(
         }
         gi += 1;
     }
+    tracing::debug!(
+        steps = sp.stats.steps,
+        rejected = sp.stats.rejected_steps,
+        newton = sp.stats.newton_iterations,
+        jacobians = sp.stats.jacobian_updates,
+        "generalised-alpha run finished"
+    );
     Ok(Simulation {
         times: grid.to_vec(),
         values,

@@ -239,8 +239,9 @@ pub struct Drum {
 }
 
 impl Drum {
-    /// Transverse unit vectors (u1, u2) with (axis, u1, u2) right-handed; u1 is the global-up
-    /// direction projected off the axis when the axis is not vertical.
+    /// Transverse unit vectors (u1, u2) in carrier axes with (axis, u1, u2) right-handed;
+    /// u1 is the carrier's Y axis projected off the drum axis (its Z axis if the drum axis
+    /// is along Y). Unbalance phases are measured from u1 towards u2.
     pub fn transverse_axes(&self) -> (Vector3<f64>, Vector3<f64>) {
         let n = self.axis.into_inner();
         let y = Vector3::y();

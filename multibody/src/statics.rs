@@ -146,6 +146,11 @@ pub fn static_equilibrium(
         std::mem::swap(&mut r, &mut rt);
         rn = norm_inf(&r);
     }
+    tracing::debug!(
+        iterations = it,
+        residual = rn,
+        "static equilibrium converged"
+    );
     let init = model.initial_config();
     let sag = cfg.x.iter().zip(&init.x).map(|(a, b)| a - b).collect();
     let rotation = cfg

@@ -147,3 +147,35 @@ fn invalid_parameters_are_rejected() {
             .is_err()
     ); // zero inertia
 }
+
+mod prop {
+    use super::*;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config as PtConfig, RngSeed};
+
+    proptest! {
+        #![proptest_config(PtConfig { cases: 64, rng_seed: RngSeed::Fixed(0x5eed), failure_persistence: None, ..PtConfig::default() })]
+        /// Every element applies equal and opposite forces and moments (about the origin)
+        /// to its two bodies, in any configuration and motion.
+        #[test]
+        fn balance_in_random_states(
+            d in proptest::collection::vec(-0.5f64..0.5, 12),
+            u in proptest::collection::vec(-2.0f64..2.0, 12),
+            kind in 0usize..4,
+        ) {
+            let (mut model, i, j) = two_bodies();
+            match kind {
+                0 => model.insert_element(Spring::new(i, j, 800.0).free_length(0.2)).map(|_| ()),
+                1 => model.insert_element(Damper::new(i, j, 50.0)).map(|_| ()),
+                2 => model.insert_element(FrictionDamper::new(i, j, 30.0, 0.002).viscous(5.0)).map(|_| ()),
+                _ => model
+                    .insert_element(Bushing::new(i, j).stiffness(diag6([1e3, 2e3, 3e3, 10.0, 20.0, 30.0])).damping(diag6([5.0; 6])))
+                    .map(|_| ()),
+            }
+            .unwrap();
+            let cfg = model.initial_config().retract(&d);
+            let (f, m) = net(&model, &cfg, &u);
+            prop_assert!(f.norm() < 1e-9 && m.norm() < 1e-9, "{f} {m}");
+        }
+    }
+}
