@@ -48,6 +48,17 @@ fn spinup(c: &mut Criterion) {
     c.bench_function("frf 2000 points, tub+30 modes", |b| {
         b.iter(|| black_box(solver.solve(&f).unwrap()))
     });
+    c.bench_function(
+        "frf setup (linearise, modes, output rows) + 2000 points",
+        |b| {
+            b.iter(|| {
+                let lin = linearize(&model, &eq.state.config, &LinearizeOptions::default());
+                let solver =
+                    FrfSolver::new(&model, &lin, &channels, &FrfOptions::default()).unwrap();
+                black_box(solver.solve(&f).unwrap())
+            })
+        },
+    );
 }
 
 criterion_group!(benches, spinup);
