@@ -21,7 +21,8 @@
 //!   (control points `cᵢ = wᵢ`, `cᵢⱼ = wᵢ + ⅓ ∇wᵢ·(xⱼ − xᵢ)`,
 //!   `c₁₁₁ = ¼ Σ cᵢⱼ − ⅙ Σ cᵢ`, which keeps quadratic precision), integrated exactly
 //!   with `∫ L₁ᵃ L₂ᵇ L₃ᶜ dA = 2A a! b! c! / (a+b+c+2)!`;
-//! - rotary inertia ρ t³/12 with the element's own rotation field β (DKQ/DKT `H`);
+//! - rotary inertia ρ t³/12 with the discrete-Kirchhoff rotation field β (`H` of DKQ on
+//!   quadrilaterals, whichever bending option is chosen; of DKT on triangles);
 //! - drilling rotation θz: no continuum counterpart; it gets the same per-area rotary
 //!   inertia ρ t³/12 with the in-plane interpolation, so M is positive definite (its
 //!   effect on the low modes is of order t²/L²).

@@ -14,7 +14,7 @@ use nalgebra::Matrix3;
 use super::ElementError;
 
 /// Isotropic linear-elastic material.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Material {
     /// Young's modulus E (Pa).
     pub youngs_modulus: f64,
@@ -96,7 +96,7 @@ impl Default for Material {
 }
 
 /// Shell section: uniform thickness and one material.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShellSection {
     /// Thickness t (m), > 0.
     pub thickness: f64,
