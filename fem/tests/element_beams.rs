@@ -125,3 +125,86 @@ fn warping_correction_restores_rigid_body_exactness() {
         "without links the warped element strains under rigid rotation: {without:e}"
     );
 }
+
+/// MacNeal–Harder twisted beam (test 4): L = 12, b = 1.1, t = 0.32, E = 29e6,
+/// ν = 0.22, 90° pre-twist, 12 × 2 elements (every element warped), clamped root, unit
+/// tip load along the tip's width (in-plane, target 0.005424) or normal (out-of-plane,
+/// target 0.001754); displacement in the load direction averaged over the tip nodes.
+fn twisted(dir: nalgebra::Vector3<f64>, warping_correction: bool) -> f64 {
+    let (nx, ny) = (12, 2);
+    let sec = ShellSection::new(
+        0.32,
+        Material {
+            youngs_modulus: 29e6,
+            poisson_ratio: 0.22,
+            density: 1.0,
+        },
+    );
+    let opts = ShellOptions {
+        warping_correction,
+        ..Default::default()
+    };
+    let id = |i: usize, j: usize| i * (ny + 1) + j;
+    let nodes: Vec<Point3<f64>> = (0..=nx)
+        .flat_map(|i| {
+            (0..=ny).map(move |j| {
+                let x = 12.0 * i as f64 / nx as f64;
+                let y = -0.55 + 1.1 * j as f64 / ny as f64;
+                let phi = std::f64::consts::FRAC_PI_2 * x / 12.0;
+                Point3::new(x, y * phi.cos(), y * phi.sin())
+            })
+        })
+        .collect();
+    let nd = 6 * nodes.len();
+    let mut k = DMatrix::<f64>::zeros(nd, nd);
+    for i in 0..nx {
+        for j in 0..ny {
+            let ids = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+            let ke = ShellQuad::with_options(ids.map(|n| nodes[n]), sec, opts)
+                .unwrap()
+                .stiffness();
+            for (a, &na) in ids.iter().enumerate() {
+                for (b, &nb) in ids.iter().enumerate() {
+                    for r in 0..6 {
+                        for c in 0..6 {
+                            k[(6 * na + r, 6 * nb + c)] += ke[(6 * a + r, 6 * b + c)];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let nfix = 6 * (ny + 1);
+    let free: Vec<usize> = (nfix..nd).collect();
+    let kff = DMatrix::from_fn(free.len(), free.len(), |a, b| k[(free[a], free[b])]);
+    let mut f = DVector::zeros(free.len());
+    let w = [0.25, 0.5, 0.25];
+    for j in 0..=ny {
+        for c in 0..3 {
+            f[6 * id(nx, j) + c - nfix] = w[j] * dir[c];
+        }
+    }
+    let u = kff.lu().solve(&f).unwrap();
+    (0..=ny)
+        .map(|j| {
+            (0..3)
+                .map(|c| u[6 * id(nx, j) + c - nfix] * dir[c])
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        / (ny + 1) as f64
+}
+
+#[test]
+fn macneal_harder_twisted_beam() {
+    // at the tip (90° twist) the width lies along z and the normal along y
+    let inp = twisted(nalgebra::Vector3::z(), true) / 0.005424;
+    let out = twisted(nalgebra::Vector3::y(), true) / 0.001754;
+    let inp_nolink = twisted(nalgebra::Vector3::z(), false) / 0.005424;
+    let out_nolink = twisted(nalgebra::Vector3::y(), false) / 0.001754;
+    eprintln!(
+        "twisted beam: in-plane {inp:.4}, out-of-plane {out:.4} (without warping links {inp_nolink:.4}, {out_nolink:.4})"
+    );
+    assert!((inp - 1.0).abs() < 0.05, "in-plane ratio {inp}");
+    assert!((out - 1.0).abs() < 0.05, "out-of-plane ratio {out}");
+}
