@@ -5,7 +5,7 @@
 //! the warping correction is what makes warped quads rigid-body exact.
 
 use crate::element_common::{rigid_modes, steel};
-use fem::element::{Material, QuadBending, ShellOptions, ShellQuad, ShellSection};
+use fem::element::{Material, QuadBending, ShellOptions, ShellQuad, ShellSection, ShellTriangle};
 use nalgebra::{DMatrix, DVector, Point3, SMatrix};
 
 fn section() -> ShellSection {
@@ -22,6 +22,10 @@ fn section() -> ShellSection {
 /// Tip displacement (mean of the two tip nodes) in global direction `dir` under a unit
 /// tip force in `dir`.
 fn tip(trapezoid: bool, dir: usize, bending: QuadBending) -> f64 {
+    tip_mesh(trapezoid, dir, bending, false)
+}
+
+fn tip_mesh(trapezoid: bool, dir: usize, bending: QuadBending, triangles: bool) -> f64 {
     let n = 6;
     let mut nodes = Vec::new();
     for i in 0..=n {
@@ -42,13 +46,29 @@ fn tip(trapezoid: bool, dir: usize, bending: QuadBending) -> f64 {
     };
     for i in 0..n {
         let ids = [2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1];
-        let e = ShellQuad::with_options(ids.map(|j| nodes[j]), section(), opts).unwrap();
-        let ke = e.stiffness();
-        for (a, &na) in ids.iter().enumerate() {
-            for (b, &nb) in ids.iter().enumerate() {
-                for r in 0..6 {
-                    for c in 0..6 {
-                        k[(6 * na + r, 6 * nb + c)] += ke[(6 * a + r, 6 * b + c)];
+        let parts: Vec<(Vec<usize>, DMatrix<f64>)> = if triangles {
+            [[ids[0], ids[1], ids[2]], [ids[0], ids[2], ids[3]]]
+                .iter()
+                .map(|t| {
+                    let ke = ShellTriangle::with_options(t.map(|j| nodes[j]), section(), opts)
+                        .unwrap()
+                        .stiffness();
+                    (t.to_vec(), DMatrix::from_fn(18, 18, |a, b| ke[(a, b)]))
+                })
+                .collect()
+        } else {
+            let ke = ShellQuad::with_options(ids.map(|j| nodes[j]), section(), opts)
+                .unwrap()
+                .stiffness();
+            vec![(ids.to_vec(), DMatrix::from_fn(24, 24, |a, b| ke[(a, b)]))]
+        };
+        for (ids, ke) in &parts {
+            for (a, &na) in ids.iter().enumerate() {
+                for (b, &nb) in ids.iter().enumerate() {
+                    for r in 0..6 {
+                        for c in 0..6 {
+                            k[(6 * na + r, 6 * nb + c)] += ke[(6 * a + r, 6 * b + c)];
+                        }
                     }
                 }
             }
@@ -88,6 +108,29 @@ fn macneal_harder_straight_cantilever() {
                 assert!(out > 0.95 && out < 1.02, "out-of-plane ratio {out}");
             }
         }
+    }
+}
+
+#[test]
+fn macneal_harder_straight_cantilever_triangles() {
+    for trapezoid in [false, true] {
+        let b = QuadBending::default();
+        let ext = tip_mesh(trapezoid, 0, b, true) / 3.0e-5;
+        let inp = tip_mesh(trapezoid, 1, b, true) / 0.1081;
+        let out = tip_mesh(trapezoid, 2, b, true) / 0.4321;
+        eprintln!(
+            "MacNeal-Harder triangles {}: extension {ext:.4}, in-plane shear {inp:.4}, out-of-plane shear {out:.4}",
+            if trapezoid {
+                "trapezoidal"
+            } else {
+                "rectangular"
+            }
+        );
+        assert!((ext - 1.0).abs() < 0.02, "extension ratio {ext}");
+        // the Allman triangle is stiff in in-plane bending on these 5:1 split
+        // triangles (measured 0.14): a known weakness, bounded here, not hidden
+        assert!(inp > 0.1 && inp < 1.05, "in-plane shear ratio {inp}");
+        assert!(out > 0.9 && out < 1.05, "out-of-plane ratio {out}");
     }
 }
 

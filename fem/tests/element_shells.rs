@@ -133,7 +133,7 @@ fn scordelis_lo_roof() {
 /// equator; radial displacement under the load 0.094 (MacNeal–Harder reference; the
 /// converged shell-theory value quoted by later authors is 0.0924). Quarter model with
 /// symmetry planes x = 0 and y = 0; one uz fixed to remove the axial rigid motion.
-fn hemisphere(n: usize, opts: ShellOptions) -> f64 {
+fn hemisphere(n: usize, opts: ShellOptions, triangles: bool) -> f64 {
     let r = 10.0;
     let sec = ShellSection::new(
         0.04,
@@ -161,14 +161,29 @@ fn hemisphere(n: usize, opts: ShellOptions) -> f64 {
     for j in 0..n {
         for i in 0..n {
             let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
-            let ke = ShellQuad::with_options(q.map(pos), sec, opts)
-                .unwrap()
-                .stiffness();
-            for (a, &na) in q.iter().enumerate() {
-                for (b, &nb) in q.iter().enumerate() {
-                    for p in 0..6 {
-                        for c in 0..6 {
-                            k[(6 * na + p, 6 * nb + c)] += ke[(6 * a + p, 6 * b + c)];
+            let parts: Vec<(Vec<usize>, DMatrix<f64>)> = if triangles {
+                [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+                    .iter()
+                    .map(|t| {
+                        let ke = ShellTriangle::with_options(t.map(pos), sec, opts)
+                            .unwrap()
+                            .stiffness();
+                        (t.to_vec(), DMatrix::from_fn(18, 18, |a, b| ke[(a, b)]))
+                    })
+                    .collect()
+            } else {
+                let ke = ShellQuad::with_options(q.map(pos), sec, opts)
+                    .unwrap()
+                    .stiffness();
+                vec![(q.to_vec(), DMatrix::from_fn(24, 24, |a, b| ke[(a, b)]))]
+            };
+            for (ids, ke) in &parts {
+                for (a, &na) in ids.iter().enumerate() {
+                    for (b, &nb) in ids.iter().enumerate() {
+                        for p in 0..6 {
+                            for c in 0..6 {
+                                k[(6 * na + p, 6 * nb + c)] += ke[(6 * a + p, 6 * b + c)];
+                            }
                         }
                     }
                 }
@@ -214,9 +229,26 @@ fn hemisphere(n: usize, opts: ShellOptions) -> f64 {
 #[test]
 fn pinched_hemisphere() {
     let reference = 0.094;
+    let dkq = ShellOptions {
+        quad_bending: QuadBending::Dkq,
+        ..Default::default()
+    };
+    let wd: Vec<f64> = [4, 8, 16]
+        .iter()
+        .map(|&n| hemisphere(n, dkq, false) / reference)
+        .collect();
+    let wt: Vec<f64> = [4, 8, 16]
+        .iter()
+        .map(|&n| hemisphere(n, ShellOptions::default(), true) / reference)
+        .collect();
+    eprintln!("Pinched hemisphere DKQ quads: {wd:.4?}; triangles: {wt:.4?}");
+    // the Allman triangle locks on the curved facets (measured 0.87 at 16 × 16):
+    // bounded here as a known weakness
+    assert!(wt[2] > 0.8, "triangles 16x16 ratio {}", wt[2]);
+    assert!((wd[2] - 1.0).abs() < 0.03, "DKQ 16x16 ratio {}", wd[2]);
     let w: Vec<f64> = [4, 8, 16]
         .iter()
-        .map(|&n| hemisphere(n, ShellOptions::default()))
+        .map(|&n| hemisphere(n, ShellOptions::default(), false))
         .collect();
     eprintln!(
         "Pinched hemisphere: u/u_ref 4x4 {:.4}, 8x8 {:.4}, 16x16 {:.4}",
