@@ -8,7 +8,7 @@
 //! | piece | formulation | module |
 //! | --- | --- | --- |
 //! | local frame, warping | diagonals normal, rigid links to the mean plane | `frame` |
-//! | membrane, quad | Allman-type drilling field + Hughes–Brezzi + QM6 incompatible modes (Ibrahimbegovic, Taylor & Wilson 1990) | `membrane` |
+//! | membrane, quad | Allman-type drilling field + Hughes–Brezzi + QM6 incompatible modes (Ibrahimbegovic, Taylor & Wilson 1990), 2 × 2 Gauss with a Flanagan–Belytschko drilling-hourglass stabilisation | `membrane` |
 //! | membrane, triangle | Allman (1984) + Hughes–Brezzi | `membrane` |
 //! | bending | DKQ (Batoz & Ben Tahar 1982), DKT (Batoz, Bathe & Ho 1980), quad as the mean of its two DKT splits (default) | `plate` |
 //! | mass | consistent (ACM / reduced cubic w, rotary ρt³/12) or lumped | `mass` |
