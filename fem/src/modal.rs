@@ -3,6 +3,7 @@
 //! their rigid-body modes reported apart), check the Sturm count, and report frequencies,
 //! residuals and effective masses, as ANSYS prints them after a Block Lanczos run.
 
+use std::f64::consts::TAU;
 use std::time::{Duration, Instant};
 
 use faer::Mat;
@@ -16,6 +17,10 @@ use crate::eigen::{
 use crate::element::MassKind;
 use crate::error::FemError;
 use crate::model::ShellModel;
+
+/// Frequency (Hz) whose negative square sets the shift of free–free analyses,
+/// σ = −(2π f)², unless [`EigenParams::shift`] is given.
+pub const FREE_FREE_SHIFT_HZ: f64 = 1.0;
 
 /// Options of a modal analysis.
 #[derive(Debug, Clone)]
@@ -151,6 +156,15 @@ pub fn modal(model: &ShellModel, opts: &ModalOptions) -> Result<ModalResult, Fem
     let free_free = opts.fixes.is_empty();
     let mut params = opts.eigen.clone();
     params.n_modes = opts.n_modes;
+    if params.shift.is_none() {
+        // A supported structure has a positive definite K: shift at zero, where the low
+        // modes are best separated (θ = 1/λ). A free one needs σ < 0 to keep K − σM
+        // definite; −(2π · 1 Hz)² separates the rigid-body modes (θ = 1/|σ|) from elastic
+        // ones of a few hertz and up without drowning them (the solver's own default,
+        // scaled by tr(K)/tr(M), is dominated by the stiff drilling and membrane DOFs of a
+        // shell and lies far below the band of interest).
+        params.shift = Some(if free_free { -FREE_FREE_SHIFT_HZ.powi(2) * TAU * TAU } else { 0.0 });
+    }
     let sol: EigenSolution = match solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params) {
         Ok(s) => s,
         Err(EigenError::SingularMatrix { dof, .. }) => {

@@ -583,11 +583,37 @@ fn solve_once(
             let mut idx: Vec<usize> = (0..count).collect();
             idx.sort_by(|&a, &c| lambda[a].total_cmp(&lambda[c]));
             let lambda: Vec<f64> = idx.iter().map(|&i| lambda[i]).collect();
-            let phi = Mat::<f64>::from_fn(n, count, |r, c| phi[(r, idx[c])]);
-            let n_rigid = lambda.iter().filter(|l| l.abs() <= rigid_thr).count();
-            let res = residuals(k, m, &lambda, phi.as_ref(), n_rigid, scale, ctx.par);
+            let mut phi = Mat::<f64>::from_fn(n, count, |r, c| phi[(r, idx[c])]);
+            let mut lambda = lambda;
+            let mut n_rigid = lambda.iter().filter(|l| l.abs() <= rigid_thr).count();
+            let mut res = residuals(k, m, &lambda, phi.as_ref(), n_rigid, scale, ctx.par);
             ctx.matvecs += 2 * count;
             worst_residual = res.iter().copied().fold(0.0, f64::max);
+            // Ill-conditioned pencils (shells: drilling and rotary DOFs put λ_max/λ₁ near
+            // 1e11) can leave the Ritz vectors' true residual above the target although
+            // the Ritz values have converged. One or two steps of block inverse iteration
+            // with Rayleigh–Ritz (Bathe's subspace iteration step, *Finite Element
+            // Procedures* §11.6) damp the components along stiff modes by θ_high/θ_low.
+            let mut refine_steps = 0;
+            while worst_residual > params.residual_target && refine_steps < 3 && count - n_rigid >= params.n_modes {
+                refine_steps += 1;
+                let mut x = sym_lower_mul(m, phi.as_ref(), ctx.par);
+                ctx.matvecs += count;
+                ctx.solve(x.as_mut());
+                if let Some((l2, p2)) = rayleigh_ritz(k, m, x.as_ref(), ctx.par) {
+                    ctx.matvecs += 2 * count;
+                    let nr2 = l2.iter().filter(|l| l.abs() <= rigid_thr).count();
+                    let r2 = residuals(k, m, &l2, p2.as_ref(), nr2, scale, ctx.par);
+                    ctx.matvecs += 2 * count;
+                    let w2 = r2.iter().copied().fold(0.0, f64::max);
+                    if w2 >= worst_residual {
+                        break;
+                    }
+                    (lambda, phi, n_rigid, res, worst_residual) = (l2, p2, nr2, r2, w2);
+                } else {
+                    break;
+                }
+            }
             if worst_residual <= params.residual_target && count - n_rigid >= params.n_modes {
                 let guard = lam(sel[count]);
                 let top = *lambda.last().unwrap_or(&sigma);
@@ -662,4 +688,30 @@ fn solve_once(
         j = nkeep;
         info.ritz_time += t_r.elapsed();
     }
+}
+
+/// Rayleigh–Ritz on the span of `x`: M-orthonormalise (Cholesky of `XᵀMX`), solve the small
+/// symmetric problem `QᵀKQ u = λ u`, return the eigenvalues ascending and `φ = Q U`
+/// (M-normalised). `None` if `XᵀMX` is not positive definite.
+fn rayleigh_ritz(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    par: Par,
+) -> Option<(Vec<f64>, Mat<f64>)> {
+    let c = x.ncols();
+    let mx = sym_lower_mul(m, x, par);
+    let g = x.transpose() * &mx;
+    let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
+    let llt = g.llt(faer::Side::Lower).ok()?;
+    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ
+    let mut qt = x.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(llt.L(), qt.as_mut(), par);
+    let q = qt.transpose().to_owned();
+    let kq = sym_lower_mul(k, q.as_ref(), par);
+    let h = q.transpose() * &kq;
+    let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
+    let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;
+    let lam: Vec<f64> = (0..c).map(|i| evd.S().column_vector()[i]).collect();
+    Some((lam, &q * evd.U()))
 }
