@@ -163,11 +163,18 @@ pub fn modal(model: &ShellModel, opts: &ModalOptions) -> Result<ModalResult, Fem
         // ones of a few hertz and up without drowning them (the solver's own default,
         // scaled by tr(K)/tr(M), is dominated by the stiff drilling and membrane DOFs of a
         // shell and lies far below the band of interest).
-        params.shift = Some(if free_free { -FREE_FREE_SHIFT_HZ.powi(2) * TAU * TAU } else { 0.0 });
+        params.shift = Some(if free_free {
+            -FREE_FREE_SHIFT_HZ.powi(2) * TAU * TAU
+        } else {
+            0.0
+        });
+        params.require_definite = true;
     }
     let sol: EigenSolution = match solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params) {
         Ok(s) => s,
-        Err(EigenError::SingularMatrix { dof, .. }) => {
+        Err(
+            EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. },
+        ) => {
             return Err(singular_error(model, &sys.assembler, dof, free_free));
         }
         Err(e) => return Err(e.into()),

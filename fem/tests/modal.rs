@@ -107,6 +107,11 @@ fn nafems_fv16_cantilever_plate_within_one_percent() {
     assert_eq!(r.n_rigid, 0);
     for (m, f) in r.modes.iter().zip(reference) {
         let err = (m.frequency_hz - f) / f;
+        eprintln!(
+            "16x16: {:.4} Hz vs {f} Hz ({:+.2} %)",
+            m.frequency_hz,
+            100.0 * err
+        );
         assert!(
             err.abs() < 0.01,
             "{} Hz vs {f} Hz ({:+.2} %)",
@@ -140,6 +145,11 @@ fn simply_supported_plate_matches_navier_within_one_percent() {
     .unwrap();
     for (m, f) in r.modes.iter().zip(reference) {
         let err = (m.frequency_hz - f) / f;
+        eprintln!(
+            "16x16: {:.4} Hz vs {f} Hz ({:+.2} %)",
+            m.frequency_hz,
+            100.0 * err
+        );
         assert!(
             err.abs() < 0.01,
             "{} Hz vs {f} Hz ({:+.2} %)",

@@ -2,6 +2,7 @@
 //! what they write.
 
 mod mesh_info;
+mod modal;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

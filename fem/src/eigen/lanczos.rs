@@ -125,7 +125,7 @@ fn factor_at<'s>(
         params.pivot_tolerance,
         params.par,
     ) {
-        Err(EigenError::NotPositiveDefinite { .. }) => {
+        Err(EigenError::NotPositiveDefinite { .. }) if !params.require_definite => {
             info.factorizations += 1;
             sym.factor(
                 k,
@@ -595,7 +595,10 @@ fn solve_once(
             // with Rayleigh–Ritz (Bathe's subspace iteration step, *Finite Element
             // Procedures* §11.6) damp the components along stiff modes by θ_high/θ_low.
             let mut refine_steps = 0;
-            while worst_residual > params.residual_target && refine_steps < 3 && count - n_rigid >= params.n_modes {
+            while worst_residual > params.residual_target
+                && refine_steps < 3
+                && count - n_rigid >= params.n_modes
+            {
                 refine_steps += 1;
                 let mut x = sym_lower_mul(m, phi.as_ref(), ctx.par);
                 ctx.matvecs += count;

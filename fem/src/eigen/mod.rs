@@ -192,6 +192,10 @@ pub struct EigenParams {
     /// Parallelism of factorisation, solves and products. Default `Par::Seq` (faster on 2 cores
     /// for these factorisations, see `shared/notes/faer-0.24.md`).
     pub par: Par,
+    /// Refuse a shift at which `K − σM` is not positive definite instead of switching to
+    /// the indefinite factorisation: for supported structures shifted at σ = 0, where an
+    /// indefinite or singular `K` means the supports do not hold the structure. Default false.
+    pub require_definite: bool,
     /// Seed of the start block. Default 0x5EED.
     pub seed: u64,
 }
@@ -213,6 +217,7 @@ impl Default for EigenParams {
             ordering: Ordering::Amd,
             indefinite_factor: FactorKind::Lblt,
             par: Par::Seq,
+            require_definite: false,
             seed: 0x5EED,
         }
     }

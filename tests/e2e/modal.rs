@@ -1,0 +1,124 @@
+//! `fem modal`.
+
+use crate::{fem, scratch};
+
+#[test]
+fn clamped_cabinet_modes_with_json_vtu_and_matrix_market() {
+    let dir = scratch("modal_cabinet");
+    let json = dir.join("modes.json");
+    let vtu = dir.join("modes.vtu");
+    let mtx = dir.join("mtx");
+    let out = fem(&[
+        "modal",
+        "meshes/cabinet_2k.msh",
+        "--modes",
+        "4",
+        "--fix",
+        "feet",
+        "--thickness",
+        "0.7mm",
+        "--section",
+        "base_frame=1.5 mm",
+        "--json",
+        json.to_str().unwrap(),
+        "--vtu",
+        vtu.to_str().unwrap(),
+        "--mtx",
+        mtx.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for needle in [
+        "frequency Hz",
+        "rel.resid",
+        "meff X",
+        "Sturm count",
+        "factorisation",
+    ] {
+        assert!(stdout.contains(needle), "missing {needle:?}:\n{stdout}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let f: Vec<f64> = v["frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(f.len(), 4);
+    assert!(f.windows(2).all(|w| w[0] <= w[1]) && f[0] > 0.0, "{f:?}");
+    assert_eq!(v["rigid_body_modes"], 0);
+    for m in v["modes"].as_array().unwrap() {
+        assert!(m["relative_residual"].as_f64().unwrap() < 1e-8);
+        assert_eq!(m["effective_mass_fraction"].as_array().unwrap().len(), 3);
+    }
+    assert!(v["model"]["dofs"].as_u64().unwrap() > 10_000);
+    assert!(v["timing_s"]["factorization"].as_f64().is_some());
+    let text = std::fs::read_to_string(&vtu).unwrap();
+    assert!(text.contains("mode_1 (") && text.contains("UnstructuredGrid"));
+    let k = std::fs::read_to_string(mtx.join("K.mtx")).unwrap();
+    assert!(k.starts_with("%%MatrixMarket matrix coordinate real symmetric"));
+    let dofs = std::fs::read_to_string(mtx.join("dofs.csv")).unwrap();
+    assert_eq!(
+        dofs.lines().count() as u64,
+        v["model"]["dofs"].as_u64().unwrap() + 1
+    );
+}
+
+#[test]
+fn free_free_reports_rigid_modes_apart() {
+    let out = fem(&[
+        "modal",
+        "meshes/cabinet_2k.msh",
+        "--modes",
+        "2",
+        "--thickness",
+        "1mm",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("rigid-body modes: 6"), "{stdout}");
+    assert!(stdout.contains("free-free"), "{stdout}");
+}
+
+#[test]
+fn bad_input_is_refused_with_what_to_fix() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["modal", "meshes/cabinet_2k.msh", "--fix", "legs"], "legs"),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--thickness", "0mm"],
+            "thickness",
+        ),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--thickness", "7 N/mm"],
+            "length",
+        ),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--fix", "feet:uw"],
+            "uw",
+        ),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--section", "lid=1mm"],
+            "lid",
+        ),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--fix", "feet:uz"],
+            "node",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = fem(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
