@@ -288,8 +288,8 @@ fn element_matrix(e: &ShellElement, op: Operator) -> DMatrix<f64> {
     }
 }
 
-/// Refuse a result that does not fit the failure hint of a singular model: map the
-/// eigen-solver's singular DOF to the node and DOF name with advice.
+/// Turn the eigen-solver's singular (or indefinite) free DOF into an error naming the node
+/// and DOF, with advice for a supported or a free–free model.
 pub(crate) fn singular_error(
     model: &ShellModel,
     asm: &Assembler,

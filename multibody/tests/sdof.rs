@@ -142,14 +142,14 @@ fn constant_speed_transient_matches_frf() {
     }
 }
 
+/// The FRF on a 2000-point grid returns one value per frequency (its speed is a criterion
+/// benchmark, `cargo bench -p multibody --bench spinup`, not a timed test).
 #[test]
-fn frf_2000_points_is_fast() {
+fn frf_on_2000_points() {
     let s = sdof(M, K, C, MU, E, SpeedProfile::constant_rpm(0.0));
     let solver = frf_solver(&s, FrfMethod::Auto);
     let f = logspace(0.01, 20.0, 2000);
-    let t = std::time::Instant::now();
     let r = solver.solve(&f).unwrap();
-    let dt = t.elapsed();
-    eprintln!("2000-point FRF, 2 channels, 6 DOF: {dt:?}");
     assert_eq!(r.values[0].len(), 2000);
+    assert!(r.values[0].iter().all(|v| v.is_finite()));
 }

@@ -122,3 +122,41 @@ fn bad_input_is_refused_with_what_to_fix() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+#[test]
+fn a_sidecar_beside_the_mesh_supplies_sections_and_supports() {
+    let dir = scratch("modal_sidecar");
+    std::fs::copy(
+        crate::root().join("meshes/cabinet_2k.msh"),
+        dir.join("box.msh"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("box.toml"),
+        "fix = [\"feet\"]\n[material]\nyoungs_modulus = \"206 GPa\"\n[sections]\ndefault = \"0.7 mm\"\nbase_frame = \"1.5 mm\"\n",
+    )
+    .unwrap();
+    let mesh = dir.join("box.msh");
+    let out = fem(&["modal", mesh.to_str().unwrap(), "--modes", "2"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("box.toml") && stdout.contains("supports: feet"),
+        "{stdout}"
+    );
+
+    // A malformed sidecar names its line and column.
+    std::fs::write(
+        dir.join("box.toml"),
+        "[sections]\ndefault = \"0.7 mm\"\nfix = [\"feet\"]\n",
+    )
+    .unwrap();
+    let out = fem(&["modal", mesh.to_str().unwrap(), "--modes", "2"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("box.toml: line 3, column 7"), "{stderr}");
+}

@@ -3,6 +3,8 @@
 //! runs bare. Values may carry units (`"0.7 mm"`, `"206 GPa"`); bare numbers are SI.
 //!
 //! ```toml
+//! fix = ["feet"]        # optional: supports, as --fix (before any [table])
+//!
 //! [material]
 //! youngs_modulus = "206 GPa"
 //! poisson_ratio = 0.3
@@ -11,8 +13,6 @@
 //! [sections]            # thickness per physical group; `default` for the rest
 //! default = "0.7 mm"
 //! front = "0.8 mm"
-//!
-//! fix = ["feet"]        # optional: supports, as --fix
 //!
 //! [[point_mass]]        # optional: Mass21 points, as --point-mass
 //! group = "spring_top_left"
@@ -27,13 +27,37 @@ use anyhow::{Context, bail};
 use serde::Deserialize;
 
 /// A quantity: a bare number (SI) or a string with a unit.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum Quantity {
     /// SI value.
     Number(f64),
     /// Value with unit.
     Text(String),
+}
+
+impl<'de> Deserialize<'de> for Quantity {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Quantity;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number (SI) or a string with a unit such as \"0.7 mm\"")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Quantity, E> {
+                Ok(Quantity::Number(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Quantity, E> {
+                Ok(Quantity::Number(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Quantity, E> {
+                Ok(Quantity::Number(v as f64))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<Quantity, E> {
+                Ok(Quantity::Text(v.to_string()))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl Quantity {
