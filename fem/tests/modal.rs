@@ -76,6 +76,31 @@ pub fn plate_mesh(nx: usize, ny: usize, a: f64, b: f64, triangles: bool) -> Mesh
     m
 }
 
+/// Every mode within 1 % of its reference and with a relative residual below 1e-8; the
+/// errors are printed (`--nocapture`) for the README's table.
+fn assert_within_one_percent(label: &str, r: &fem::modal::ModalResult, reference: &[f64]) {
+    assert!(r.modes.len() >= reference.len());
+    for (m, f) in r.modes.iter().zip(reference) {
+        let err = (m.frequency_hz - f) / f;
+        eprintln!(
+            "{label}: {:.4} Hz vs {f} Hz ({:+.2} %)",
+            m.frequency_hz,
+            100.0 * err
+        );
+        assert!(
+            err.abs() < 0.01,
+            "{label}: {} Hz vs {f} Hz ({:+.2} %)",
+            m.frequency_hz,
+            100.0 * err
+        );
+        assert!(
+            m.relative_residual < 1e-8,
+            "{label}: residual {}",
+            m.relative_residual
+        );
+    }
+}
+
 fn nafems_section() -> ShellSection {
     ShellSection::new(
         0.05,
@@ -105,21 +130,7 @@ fn nafems_fv16_cantilever_plate_within_one_percent() {
     )
     .unwrap();
     assert_eq!(r.n_rigid, 0);
-    for (m, f) in r.modes.iter().zip(reference) {
-        let err = (m.frequency_hz - f) / f;
-        eprintln!(
-            "16x16: {:.4} Hz vs {f} Hz ({:+.2} %)",
-            m.frequency_hz,
-            100.0 * err
-        );
-        assert!(
-            err.abs() < 0.01,
-            "{} Hz vs {f} Hz ({:+.2} %)",
-            m.frequency_hz,
-            100.0 * err
-        );
-        assert!(m.relative_residual < 1e-8);
-    }
+    assert_within_one_percent("FV16 16x16", &r, &reference);
 }
 
 /// Simply supported square plate (Navier): w = 0 on all edges, in-plane motion held only
@@ -143,20 +154,7 @@ fn simply_supported_plate_matches_navier_within_one_percent() {
         },
     )
     .unwrap();
-    for (m, f) in r.modes.iter().zip(reference) {
-        let err = (m.frequency_hz - f) / f;
-        eprintln!(
-            "16x16: {:.4} Hz vs {f} Hz ({:+.2} %)",
-            m.frequency_hz,
-            100.0 * err
-        );
-        assert!(
-            err.abs() < 0.01,
-            "{} Hz vs {f} Hz ({:+.2} %)",
-            m.frequency_hz,
-            100.0 * err
-        );
-    }
+    assert_within_one_percent("simply supported 16x16", &r, &reference);
 }
 
 /// A free plate has exactly six rigid-body modes, reported apart, and the requested number
