@@ -12,6 +12,7 @@ pub mod io;
 pub mod mesh;
 pub mod modal;
 pub mod model;
+pub mod reduce;
 
 pub use error::FemError;
 

@@ -11,3 +11,4 @@ mod element_shells;
 mod modal;
 mod msh;
 mod plate_benchmarks;
+mod reduce;

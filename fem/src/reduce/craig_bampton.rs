@@ -1,0 +1,504 @@
+//! The Craig–Bampton reduction and its orthonormalisation.
+//!
+//! With the interface (boundary) DOFs `b` (6 per interface point) and the interior DOFs `i`
+//! (Craig & Bampton, *AIAA J.* 6 (1968) 1313–1319; Craig & Kurdila, *Fundamentals of
+//! Structural Dynamics*, §18.4):
+//!
+//! ```text
+//! Ψ = −K_ii⁻¹ K_ib                   constraint modes (one LLᵀ of K_ii, nb right-hand sides)
+//! K_ii Φ = M_ii Φ Λ,  ΦᵀM_iiΦ = I     fixed-interface modes (shift-invert Lanczos)
+//! T = [I 0; Ψ Φ],  K̂ = TᵀKT,  M̂ = TᵀMT
+//! ```
+//!
+//! Then, as an MNF is orthonormalised, the small pencil `K̂ q = ω² M̂ q` is solved densely
+//! (spectral transformation with a small negative shift σ, so rigid-body modes of a free body
+//! are allowed: `K̂ − σM̂ = LLᵀ`, `L⁻¹M̂L⁻ᵀ z = θ z`, `ω² = σ + 1/θ`, `q = L⁻ᵀz/√θ`) and the
+//! retained shapes are `ψ = T Q` with `QᵀM̂Q = I`, `QᵀK̂Q = diag(ω²)`. The interface rows of
+//! `T` are `[I 0]`, so the interface DOFs of every shape are the first `nb` rows of `Q`: the
+//! interface motion is recovered exactly.
+
+use std::time::Instant;
+
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, MatRef, Side};
+
+use super::body::{
+    BodyInterface, BodyOptions, MassProperties, MeshSource, ReducedBody, RetainedMode, Units,
+};
+use super::damping::damping_ratios;
+use super::spider::InterfaceSystem;
+use super::stress_modes::stress_modes;
+use super::{ModeSelection, ReduceError, ReduceOptions};
+use crate::assembly::{Assembler, Operator};
+use crate::constraint::DOF_NAMES;
+use crate::eigen::{
+    EigenError, EigenInfo, EigenParams, FactorKind, ShiftedSymbolic, rigid_body_influence,
+    solve_sparse_with_symbolic, sym_lower_matmat,
+};
+use crate::element::MassKind;
+use crate::model::ShellModel;
+
+/// The Craig–Bampton matrices and their orthonormalisation.
+#[derive(Debug, Clone)]
+pub struct CraigBampton {
+    /// Boundary DOFs (6 per interface point).
+    pub n_boundary: usize,
+    /// Fixed-interface modes kept.
+    pub n_modes: usize,
+    /// Eigenvalues (rad²/s²) of the fixed-interface modes.
+    pub fixed_interface_eigenvalues: Vec<f64>,
+    /// `T` (new DOFs × N), columns: constraint modes then fixed-interface modes.
+    pub t: Mat<f64>,
+    /// `K̂ = TᵀKT` (N × N).
+    pub k_hat: Mat<f64>,
+    /// `M̂ = TᵀMT` (N × N).
+    pub m_hat: Mat<f64>,
+    /// Orthonormalising transformation `Q` (N × N), columns ascending in ω².
+    pub q: Mat<f64>,
+    /// ω² of each orthonormal shape (Rayleigh quotients `qᵀK̂q`).
+    pub eigenvalues: Vec<f64>,
+    /// Number of rigid-body shapes among them.
+    pub n_rigid: usize,
+    /// Fixed-interface eigen-solver diagnostics.
+    pub eigen_info: EigenInfo,
+}
+
+/// Diagnostics and timing of a reduction.
+#[derive(Debug, Clone, Default)]
+pub struct ReduceInfo {
+    /// DOFs after supports and spiders.
+    pub n_dofs: usize,
+    /// Interior DOFs.
+    pub n_interior: usize,
+    /// Boundary DOFs.
+    pub n_boundary: usize,
+    /// Fixed-interface modes kept.
+    pub n_fixed_modes: usize,
+    /// Assembly and spider elimination (s).
+    pub system_s: f64,
+    /// Craig–Bampton: constraint modes, fixed-interface modes, projection and
+    /// orthonormalisation (s).
+    pub craig_bampton_s: f64,
+    /// Of which the fixed-interface Lanczos iterations (s).
+    pub eigen_s: f64,
+    /// Shapes, stress modes and mass properties (s).
+    pub recovery_s: f64,
+    /// Everything (s).
+    pub total_s: f64,
+}
+
+fn dense_sym_product(a: &SparseColMat<usize, f64>, t: MatRef<'_, f64>, par: faer::Par) -> Mat<f64> {
+    let mut at = Mat::zeros(t.nrows(), t.ncols());
+    sym_lower_matmat(a.as_ref(), t, at.as_mut(), par);
+    let p = t.transpose() * &at;
+    Mat::from_fn(p.nrows(), p.ncols(), |i, j| 0.5 * (p[(i, j)] + p[(j, i)]))
+}
+
+/// Reduce the interface system: constraint modes, fixed-interface modes, projection and
+/// orthonormalisation.
+///
+/// # Errors
+/// [`ReduceError::SingularInterior`] if `K_ii` is singular (a part held by neither the
+/// ground nor an interface point), [`ReduceError::Eigen`] for eigen-solver failures,
+/// [`ReduceError::Options`] for a non-positive cutoff.
+pub fn craig_bampton(
+    sys: &InterfaceSystem,
+    model: &ShellModel,
+    modes: ModeSelection,
+    params: &EigenParams,
+) -> Result<CraigBampton, ReduceError> {
+    let n = sys.n;
+    let b = sys.boundary();
+    let nb = b.len();
+    let mut pos_b = vec![usize::MAX; n];
+    for (k, &d) in b.iter().enumerate() {
+        pos_b[d] = k;
+    }
+    let mut pos_i = vec![usize::MAX; n];
+    let mut interior = Vec::with_capacity(n - nb);
+    for d in 0..n {
+        if pos_b[d] == usize::MAX {
+            pos_i[d] = interior.len();
+            interior.push(d);
+        }
+    }
+    let ni = interior.len();
+    if ni == 0 {
+        return Err(ReduceError::Options(
+            "every DOF is an interface DOF: nothing to reduce".into(),
+        ));
+    }
+    // K_ii, M_ii (lower) and K_ib (dense).
+    let split = |a: &SparseColMat<usize, f64>, kib: Option<&mut Mat<f64>>| {
+        let s = a.symbolic();
+        let mut trip = Vec::new();
+        let mut kib = kib;
+        for c in 0..n {
+            for p in s.col_range(c) {
+                let r = s.row_idx()[p];
+                let v = a.val()[p];
+                match (pos_i[r], pos_i[c]) {
+                    (ir, ic) if ir != usize::MAX && ic != usize::MAX => {
+                        trip.push(Triplet::new(ir, ic, v))
+                    }
+                    (ir, usize::MAX) if ir != usize::MAX => {
+                        if let Some(m) = kib.as_deref_mut() {
+                            m[(ir, pos_b[c])] += v;
+                        }
+                    }
+                    (usize::MAX, ic) if ic != usize::MAX => {
+                        if let Some(m) = kib.as_deref_mut() {
+                            m[(ic, pos_b[r])] += v;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(ni, ni, &trip).expect("interior indices in range")
+    };
+    let mut kib = Mat::<f64>::zeros(ni, nb);
+    let kii = split(&sys.k, Some(&mut kib));
+    let mii = split(&sys.m, None);
+
+    let singular = |e: EigenError| match e {
+        EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. } => {
+            let (node, dof) = sys.describe(model, interior[dof]);
+            ReduceError::SingularInterior { node, dof }
+        }
+        e => ReduceError::Eigen(e),
+    };
+    let sym = ShiftedSymbolic::new(kii.as_ref(), mii.as_ref(), &params.ordering)?;
+    // Constraint modes Ψ = −K_ii⁻¹ K_ib: one factorisation, nb right-hand sides.
+    let mut psi = Mat::from_fn(ni, nb, |i, j| -kib[(i, j)]);
+    {
+        let f = sym
+            .factor(
+                kii.as_ref(),
+                mii.as_ref(),
+                0.0,
+                FactorKind::Llt,
+                params.pivot_tolerance,
+                params.par,
+            )
+            .map_err(singular)?;
+        f.solve_in_place(psi.as_mut(), params.par);
+    }
+    // Fixed-interface modes.
+    let n_wanted = match modes {
+        ModeSelection::Count(c) => c,
+        ModeSelection::Cutoff(fc) => {
+            if !(fc.is_finite() && fc > 0.0) {
+                return Err(ReduceError::Options(format!(
+                    "cutoff frequency {fc} Hz must be positive"
+                )));
+            }
+            let sigma = (2.0 * std::f64::consts::PI * fc).powi(2);
+            let f = sym
+                .factor(
+                    kii.as_ref(),
+                    mii.as_ref(),
+                    sigma,
+                    params.indefinite_factor,
+                    params.pivot_tolerance,
+                    params.par,
+                )
+                .map_err(singular)?;
+            f.inertia().negative
+        }
+    };
+    let (phi, lambda, eigen_info) = if n_wanted == 0 {
+        (Mat::zeros(ni, 0), Vec::new(), EigenInfo::default())
+    } else {
+        let mut p = params.clone();
+        p.n_modes = n_wanted;
+        let sol =
+            solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p).map_err(singular)?;
+        (sol.vectors, sol.eigenvalues, sol.info)
+    };
+    let nm = phi.ncols();
+    let nn = nb + nm;
+    let mut t = Mat::<f64>::zeros(n, nn);
+    for (k, &d) in b.iter().enumerate() {
+        t[(d, k)] = 1.0;
+    }
+    for (i, &d) in interior.iter().enumerate() {
+        for k in 0..nb {
+            t[(d, k)] = psi[(i, k)];
+        }
+        for j in 0..nm {
+            t[(d, nb + j)] = phi[(i, j)];
+        }
+    }
+    let k_hat = dense_sym_product(&sys.k, t.as_ref(), params.par);
+    let m_hat = dense_sym_product(&sys.m, t.as_ref(), params.par);
+    let (q, eigenvalues, n_rigid) = orthonormalise(&k_hat, &m_hat, params.rigid_tolerance)?;
+    Ok(CraigBampton {
+        n_boundary: nb,
+        n_modes: nm,
+        fixed_interface_eigenvalues: lambda,
+        t,
+        k_hat,
+        m_hat,
+        q,
+        eigenvalues,
+        n_rigid,
+        eigen_info,
+    })
+}
+
+/// Dense `K̂ q = ω² M̂ q` by the spectral transformation (see the module docs): returns `Q`
+/// (`QᵀM̂Q = I`), the Rayleigh quotients ω² ascending and the number of rigid-body shapes
+/// (`|ω²| ≤ max(rigid_tolerance, 1e-9) · tr(K̂)/tr(M̂)`).
+///
+/// # Errors
+/// [`ReduceError::Eigen`] if `K̂ − σM̂` is not positive definite or the decomposition fails.
+pub fn orthonormalise(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+    rigid_tolerance: f64,
+) -> Result<(Mat<f64>, Vec<f64>, usize), ReduceError> {
+    let n = k.nrows();
+    let tr = |a: &Mat<f64>| (0..n).map(|i| a[(i, i)]).sum::<f64>();
+    let s = if tr(m) > 0.0 && tr(k) > 0.0 {
+        tr(k) / tr(m)
+    } else {
+        1.0
+    };
+    let sigma = -1e-6 * s;
+    let a = Mat::from_fn(n, n, |i, j| k[(i, j)] - sigma * m[(i, j)]);
+    let llt = a.llt(Side::Lower).map_err(|_| {
+        ReduceError::Eigen(EigenError::NotPositiveDefinite {
+            dof: 0,
+            shift: sigma,
+        })
+    })?;
+    let l = llt.L().to_owned();
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let mut bm = m.clone();
+    solve_lower_triangular_in_place(l.as_ref(), bm.as_mut(), faer::Par::Seq);
+    let mut bt = bm.transpose().to_owned();
+    solve_lower_triangular_in_place(l.as_ref(), bt.as_mut(), faer::Par::Seq);
+    let bsym = Mat::from_fn(n, n, |i, j| 0.5 * (bt[(i, j)] + bt[(j, i)]));
+    let evd = bsym
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| ReduceError::Eigen(EigenError::Factorization(format!("{e:?}"))))?;
+    let (u, th) = (evd.U(), evd.S().column_vector());
+    // largest θ first = lowest ω²
+    let mut z = Mat::from_fn(n, n, |i, j| u[(i, n - 1 - j)]);
+    solve_upper_triangular_in_place(l.transpose(), z.as_mut(), faer::Par::Seq);
+    for j in 0..n {
+        let theta = th[n - 1 - j];
+        let sc = 1.0 / theta.max(f64::MIN_POSITIVE).sqrt();
+        for i in 0..n {
+            z[(i, j)] *= sc;
+        }
+    }
+    // Re-orthonormalise in M̂ (one Gram–Schmidt pass by a Cholesky of ZᵀM̂Z) and take the
+    // Rayleigh quotients.
+    let g = z.transpose() * m * &z;
+    let g = Mat::from_fn(n, n, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
+    if let Ok(lg) = g.llt(Side::Lower) {
+        let lg = lg.L().to_owned();
+        let mut zt = z.transpose().to_owned();
+        solve_lower_triangular_in_place(lg.as_ref(), zt.as_mut(), faer::Par::Seq);
+        z = zt.transpose().to_owned();
+    }
+    let kz = k * &z;
+    let mut lam: Vec<f64> = (0..n)
+        .map(|j| (0..n).map(|i| z[(i, j)] * kz[(i, j)]).sum())
+        .collect();
+    // sort ascending (the Gram–Schmidt pass keeps the order up to round-off)
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&a, &b| lam[a].total_cmp(&lam[b]));
+    let z = Mat::from_fn(n, n, |i, j| z[(i, idx[j])]);
+    lam = idx.iter().map(|&i| lam[i]).collect();
+    let thr = rigid_tolerance.max(1e-9) * s;
+    let n_rigid = lam.iter().filter(|l| l.abs() <= thr).count();
+    Ok((z, lam, n_rigid))
+}
+
+fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
+    let mut v = Vec::with_capacity(a.nrows() * a.ncols());
+    for i in 0..a.nrows() {
+        for j in 0..a.ncols() {
+            v.push(a[(i, j)]);
+        }
+    }
+    v
+}
+
+/// Mass properties of the model plus the interface point masses: `Rᵀ M R` with the rigid-body
+/// influence `R` about the origin, from the consistent (or lumped) mass without supports.
+fn mass_properties(
+    model: &ShellModel,
+    sys: &InterfaceSystem,
+    opts: &ReduceOptions,
+    mass: MassKind,
+) -> Result<MassProperties, ReduceError> {
+    let nn = model.mesh.nodes.len();
+    let asm = Assembler::new(model, &vec![false; 6 * nn])?;
+    let m = asm.assemble(model, Operator::Mass(mass));
+    let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let r_full = rigid_body_influence(&coords, [0.0; 3]);
+    let dm = &asm.dofs;
+    let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
+    let mut rmr = dense_sym_product(&m, r.as_ref(), faer::Par::Seq);
+    for (p, ip) in sys.points.iter().zip(&opts.interface) {
+        if let Some(pm) = ip.mass {
+            let x = p.position;
+            let rp = rigid_body_influence(&[[x.x, x.y, x.z]], [0.0; 3]);
+            let mm = pm.mass_matrix();
+            let mp = Mat::from_fn(6, 6, |i, j| mm[(i, j)]);
+            rmr += rp.transpose() * &mp * &rp;
+        }
+    }
+    let mt = rmr[(0, 0)];
+    // translation–rotation block: (e_x × c) = (0, −c_z, c_y) etc., times m
+    let c = [rmr[(1, 5)] / mt, rmr[(2, 3)] / mt, rmr[(0, 4)] / mt];
+    let cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    let mut inertia = [0.0; 9];
+    for i in 0..3 {
+        for j in 0..3 {
+            let d = if i == j { cc } else { 0.0 };
+            inertia[3 * i + j] = rmr[(3 + i, 3 + j)] - mt * (d - c[i] * c[j]);
+        }
+    }
+    Ok(MassProperties {
+        mass: mt,
+        centre_of_mass: c,
+        inertia,
+    })
+}
+
+/// Reduce `model` to a flexible body: interface system, Craig–Bampton, orthonormalisation,
+/// damping, shapes, stress modes and mass properties.
+///
+/// # Errors
+/// Those of [`InterfaceSystem::new`], [`craig_bampton`] and
+/// [`damping_ratios`](super::damping_ratios).
+pub fn reduce(
+    model: &ShellModel,
+    opts: &ReduceOptions,
+    source: MeshSource,
+) -> Result<(ReducedBody, ReduceInfo), ReduceError> {
+    let t0 = Instant::now();
+    let sys = InterfaceSystem::new(model, &opts.interface, &opts.ground, opts.mass)?;
+    let system_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let cb = craig_bampton(&sys, model, opts.modes, &opts.eigen)?;
+    let cb_s = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let nn = cb.q.nrows();
+    let freqs: Vec<f64> = cb
+        .eigenvalues
+        .iter()
+        .map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect();
+    let zeta = damping_ratios(&opts.damping, &freqs)?;
+    let modes = (0..nn)
+        .map(|j| RetainedMode {
+            frequency_hz: freqs[j],
+            eigenvalue: cb.eigenvalues[j],
+            damping_ratio: zeta[j],
+            rigid_body: j < cb.n_rigid,
+        })
+        .collect();
+    let psi = &cb.t * &cb.q;
+    let n_nodes = model.mesh.nodes.len();
+    let mut full = Mat::<f64>::zeros(6 * n_nodes, nn);
+    let mut shapes = vec![0.0f32; nn * n_nodes * 3];
+    for j in 0..nn {
+        let col: Vec<f64> = psi.col(j).iter().copied().collect();
+        let u = sys.expand(&col);
+        for (f, &v) in u.iter().enumerate() {
+            full[(f, j)] = v;
+            if f % 6 < 3 {
+                shapes[(j * n_nodes + f / 6) * 3 + f % 6] = v as f32;
+            }
+        }
+    }
+    let nb = cb.n_boundary;
+    let interface_rows = row_major(cb.q.as_ref().subrows(0, nb));
+    let modal_mass = row_major((cb.q.transpose() * &cb.m_hat * &cb.q).as_ref());
+    let modal_stiffness = row_major((cb.q.transpose() * &cb.k_hat * &cb.q).as_ref());
+    let stress = opts
+        .stress_modes
+        .then(|| stress_modes(model, full.as_ref()));
+    let mass_properties = mass_properties(model, &sys, opts, opts.mass)?;
+    let interface = sys
+        .points
+        .iter()
+        .zip(&opts.interface)
+        .map(|(p, ip)| BodyInterface {
+            name: p.name.clone(),
+            position: [p.position.x, p.position.y, p.position.z],
+            location: ip.location.clone(),
+            node_tag: p.node.map(|n| model.mesh.node_tags[n as usize]),
+            n_spider_nodes: p.slaves.len(),
+            mass: ip.mass.map(|pm| {
+                let m = pm.mass_matrix();
+                (
+                    m[(0, 0)],
+                    std::array::from_fn(|k| m[(3 + k / 3, 3 + k % 3)]),
+                )
+            }),
+        })
+        .collect();
+    let ground = opts
+        .ground
+        .iter()
+        .map(|f| {
+            if f.dofs == crate::constraint::DofMask::ALL {
+                f.group.clone()
+            } else {
+                let d: Vec<&str> = (0..6)
+                    .filter(|&k| f.dofs.0[k])
+                    .map(|k| DOF_NAMES[k])
+                    .collect();
+                format!("{}:{}", f.group, d.join(","))
+            }
+        })
+        .collect();
+    let body = ReducedBody {
+        units: Units::default(),
+        mesh: source,
+        options: BodyOptions {
+            ground,
+            modes: opts.modes,
+            damping: opts.damping.clone(),
+            lumped_mass: opts.mass == MassKind::Lumped,
+        },
+        interface,
+        modes,
+        fixed_interface_hz: cb
+            .fixed_interface_eigenvalues
+            .iter()
+            .map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+            .collect(),
+        interface_rows,
+        modal_mass,
+        modal_stiffness,
+        cb_mass: row_major(cb.m_hat.as_ref()),
+        cb_stiffness: row_major(cb.k_hat.as_ref()),
+        cb_to_modal: row_major(cb.q.as_ref()),
+        mass_properties,
+        node_tags: model.mesh.node_tags.clone(),
+        shapes,
+        stress_modes: stress,
+    };
+    let info = ReduceInfo {
+        n_dofs: sys.n,
+        n_interior: sys.n - nb,
+        n_boundary: nb,
+        n_fixed_modes: cb.n_modes,
+        system_s,
+        craig_bampton_s: cb_s,
+        eigen_s: cb.eigen_info.iteration_time.as_secs_f64(),
+        recovery_s: t2.elapsed().as_secs_f64(),
+        total_s: t0.elapsed().as_secs_f64(),
+    };
+    Ok((body, info))
+}

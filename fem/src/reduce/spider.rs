@@ -1,0 +1,336 @@
+//! Interface points and rigid spiders (RBE2-like), eliminated exactly by transformation.
+//!
+//! A spider joins an interface point `m` at `x_m` to the slave shell nodes `s` within a
+//! radius by rigid links. Rigid-link kinematics (small rotations; MSC Nastran RBE2 with all
+//! six DOFs dependent, Cook et al., *Concepts and Applications of FEA*, §9.6):
+//!
+//! ```text
+//! u_s = u_m + θ_m × (x_s − x_m),    θ_s = θ_m        i.e.   [u_s; θ_s] = T_s [u_m; θ_m]
+//! T_s = [ I  −[d]× ; 0  I ],  d = x_s − x_m
+//! ```
+//!
+//! With the old free DOFs `u = T v` (identity on every DOF that is not a slave, `T_s` on the
+//! slave DOFs, whose columns are the master's six new DOFs appended after the retained ones),
+//! the transformed system is `K' = Tᵀ K T`, `M' = Tᵀ M T` (plus the Mass21 point mass of each
+//! interface point on its six DOFs). This is exact (no penalty stiffness), and the master
+//! DOFs are ordinary DOFs of the new system.
+
+use faer::sparse::{SparseColMat, Triplet};
+use nalgebra::Point3;
+
+use super::{InterfaceLocation, InterfacePoint, ReduceError};
+use crate::assembly::{Assembler, Operator};
+use crate::constraint::{Fix, fixed_dofs};
+use crate::element::MassKind;
+use crate::model::ShellModel;
+
+/// Marks an old free DOF that is a slave of a spider.
+const SLAVE: u32 = u32::MAX;
+
+/// An interface point after resolution against the mesh.
+#[derive(Debug, Clone)]
+pub struct ResolvedPoint {
+    /// The point's name.
+    pub name: String,
+    /// Position (m).
+    pub position: Point3<f64>,
+    /// The mesh node (index) for a node point.
+    pub node: Option<u32>,
+    /// Slave node indices of a spider (empty for a node point).
+    pub slaves: Vec<u32>,
+    /// The spider radius (m), for a spider.
+    pub radius: Option<f64>,
+}
+
+/// The model's system after supports and the elimination of the spiders: `K'`, `M'` on the
+/// new DOFs (retained free DOFs in order, then 6 per spider point).
+#[derive(Debug, Clone)]
+pub struct InterfaceSystem {
+    /// The pattern and numbering of the original free DOFs (ground supports removed).
+    pub assembler: Assembler,
+    /// `Tᵀ K T`, lower triangle.
+    pub k: SparseColMat<usize, f64>,
+    /// `Tᵀ M T` plus interface point masses, lower triangle.
+    pub m: SparseColMat<usize, f64>,
+    /// For each old free DOF: its new index, or `u32::MAX` for a slave.
+    new_of_free: Vec<u32>,
+    /// For each old free DOF that is a slave: (interface point, component 0..6, offset d).
+    slave_of_free: Vec<Option<(u32, u8, [f64; 3])>>,
+    /// New index of the first DOF of each interface point (6 consecutive DOFs).
+    pub boundary_start: Vec<usize>,
+    /// Resolved interface points.
+    pub points: Vec<ResolvedPoint>,
+    /// Number of new DOFs.
+    pub n: usize,
+}
+
+/// The entries `(new column, coefficient)` of row `c` (0..6) of `T_s` for offset `d`.
+fn link_row(c: u8, d: [f64; 3], base: usize, out: &mut Vec<(usize, f64)>) {
+    let c = c as usize;
+    out.push((base + c, 1.0));
+    // u_s = u_m + θ × d:  x: θy dz − θz dy;  y: θz dx − θx dz;  z: θx dy − θy dx
+    match c {
+        0 => {
+            out.push((base + 4, d[2]));
+            out.push((base + 5, -d[1]));
+        }
+        1 => {
+            out.push((base + 5, d[0]));
+            out.push((base + 3, -d[2]));
+        }
+        2 => {
+            out.push((base + 3, d[1]));
+            out.push((base + 4, -d[0]));
+        }
+        _ => {}
+    }
+}
+
+impl InterfaceSystem {
+    /// Resolve the interface points, number the DOFs, assemble `K`, `M` with the `ground`
+    /// supports and eliminate the spiders.
+    ///
+    /// # Errors
+    /// [`ReduceError::NoNodeInRadius`] for a spider with no shell node within its radius,
+    /// [`ReduceError::Interface`] for a point group without exactly one node, a node point
+    /// whose DOFs are held by the ground, a slave node held by the ground or shared by two
+    /// spiders or being another interface node; [`ReduceError::Fem`] for a missing group.
+    pub fn new(
+        model: &ShellModel,
+        points: &[InterfacePoint],
+        ground: &[Fix],
+        mass: MassKind,
+    ) -> Result<Self, ReduceError> {
+        let mesh = &model.mesh;
+        let fixed = fixed_dofs(mesh, ground)?;
+        let assembler = Assembler::new(model, &fixed)?;
+        let dofs = &assembler.dofs;
+        if points.is_empty() {
+            return Err(ReduceError::Interface(
+                "no interface point given: a Craig–Bampton body needs at least one".into(),
+            ));
+        }
+        // Resolve the points.
+        let mut resolved = Vec::with_capacity(points.len());
+        let mut owner = vec![u32::MAX; mesh.nodes.len()];
+        for (ip, p) in points.iter().enumerate() {
+            let mut names = resolved.iter().map(|r: &ResolvedPoint| r.name.as_str());
+            if names.any(|n| n == p.name) {
+                return Err(ReduceError::Interface(format!(
+                    "interface point name '{}' is used twice",
+                    p.name
+                )));
+            }
+            match &p.location {
+                InterfaceLocation::Node { group } => {
+                    let g = mesh.group(group).map_err(crate::FemError::from)?;
+                    if g.nodes.len() != 1 {
+                        return Err(ReduceError::Interface(format!(
+                            "interface group '{group}' has {} nodes; a node interface point needs a \
+                             point group of exactly one node (use a spider for an area)",
+                            g.nodes.len()
+                        )));
+                    }
+                    let n = g.nodes[0];
+                    if !dofs.active[n as usize] {
+                        return Err(ReduceError::Interface(format!(
+                            "node {} of interface group '{group}' belongs to no shell element",
+                            mesh.node_tags[n as usize]
+                        )));
+                    }
+                    if (0..6).any(|k| fixed[6 * n as usize + k]) {
+                        return Err(ReduceError::Interface(format!(
+                            "node {} of interface '{}' is held by a ground support",
+                            mesh.node_tags[n as usize], p.name
+                        )));
+                    }
+                    if owner[n as usize] != u32::MAX {
+                        return Err(ReduceError::Interface(format!(
+                            "node {} is used by two interface points",
+                            mesh.node_tags[n as usize]
+                        )));
+                    }
+                    owner[n as usize] = ip as u32;
+                    resolved.push(ResolvedPoint {
+                        name: p.name.clone(),
+                        position: mesh.nodes[n as usize],
+                        node: Some(n),
+                        slaves: Vec::new(),
+                        radius: None,
+                    });
+                }
+                InterfaceLocation::Spider { position, radius } => {
+                    let x = Point3::from(*position);
+                    let slaves: Vec<u32> = (0..mesh.nodes.len() as u32)
+                        .filter(|&n| {
+                            dofs.active[n as usize]
+                                && (mesh.nodes[n as usize] - x).norm() <= *radius
+                        })
+                        .collect();
+                    if slaves.is_empty() {
+                        return Err(ReduceError::NoNodeInRadius {
+                            name: p.name.clone(),
+                            position: *position,
+                            radius: *radius,
+                        });
+                    }
+                    for &s in &slaves {
+                        let tag = mesh.node_tags[s as usize];
+                        if (0..6).any(|k| fixed[6 * s as usize + k]) {
+                            return Err(ReduceError::Interface(format!(
+                                "node {tag} of the spider of '{}' is held by a ground support; \
+                                 make the radius smaller",
+                                p.name
+                            )));
+                        }
+                        if owner[s as usize] != u32::MAX {
+                            return Err(ReduceError::Interface(format!(
+                                "node {tag} would belong to the spider of '{}' and to interface \
+                                 point '{}'; make the radii smaller or move the points apart",
+                                p.name, points[owner[s as usize] as usize].name
+                            )));
+                        }
+                        owner[s as usize] = ip as u32;
+                    }
+                    resolved.push(ResolvedPoint {
+                        name: p.name.clone(),
+                        position: x,
+                        node: None,
+                        slaves,
+                        radius: Some(*radius),
+                    });
+                }
+            }
+        }
+        // New numbering.
+        let nf = dofs.n_free();
+        let mut new_of_free = vec![0u32; nf];
+        let mut slave_of_free = vec![None; nf];
+        let mut next = 0usize;
+        for (i, &full) in dofs.full.iter().enumerate() {
+            let node = (full / 6) as usize;
+            let o = owner[node];
+            if o != u32::MAX && resolved[o as usize].node.is_none() {
+                new_of_free[i] = SLAVE;
+                let x = resolved[o as usize].position;
+                let d = mesh.nodes[node] - x;
+                slave_of_free[i] = Some((o, (full % 6) as u8, [d.x, d.y, d.z]));
+            } else {
+                new_of_free[i] = next as u32;
+                next += 1;
+            }
+        }
+        let mut boundary_start = Vec::with_capacity(resolved.len());
+        for r in &resolved {
+            match r.node {
+                Some(n) => {
+                    let f = dofs.free[6 * n as usize];
+                    boundary_start.push(new_of_free[f as usize] as usize);
+                }
+                None => {
+                    boundary_start.push(next);
+                    next += 6;
+                }
+            }
+        }
+        let n = next;
+        let mut sys = InterfaceSystem {
+            k: SparseColMat::try_new_from_triplets(0, 0, &[]).expect("empty matrix"),
+            m: SparseColMat::try_new_from_triplets(0, 0, &[]).expect("empty matrix"),
+            assembler,
+            new_of_free,
+            slave_of_free,
+            boundary_start,
+            points: resolved,
+            n,
+        };
+        let (k, m) = rayon::join(
+            || sys.assembler.assemble(model, Operator::Stiffness),
+            || sys.assembler.assemble(model, Operator::Mass(mass)),
+        );
+        sys.k = sys.transform(&k, &[]);
+        let extra: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> = points
+            .iter()
+            .zip(&sys.boundary_start)
+            .filter_map(|(p, &b)| p.mass.map(|pm| (b, pm.mass_matrix())))
+            .collect();
+        sys.m = sys.transform(&m, &extra);
+        Ok(sys)
+    }
+
+    /// The row of `T` for old free DOF `i`.
+    fn row(&self, i: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        match self.slave_of_free[i] {
+            None => out.push((self.new_of_free[i] as usize, 1.0)),
+            Some((p, c, d)) => link_row(c, d, self.boundary_start[p as usize], out),
+        }
+    }
+
+    /// `Tᵀ A T` (lower triangle) for a symmetric `A` stored as its lower triangle, plus 6×6
+    /// blocks added at the given new DOF offsets.
+    fn transform(
+        &self,
+        a: &SparseColMat<usize, f64>,
+        extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
+    ) -> SparseColMat<usize, f64> {
+        let s = a.symbolic();
+        let mut trip = Vec::with_capacity(a.compute_nnz() + 36 * extra.len());
+        let (mut ri, mut rj) = (Vec::with_capacity(3), Vec::with_capacity(3));
+        for j in 0..a.ncols() {
+            self.row(j, &mut rj);
+            for p in s.col_range(j) {
+                let i = s.row_idx()[p];
+                let v = a.val()[p];
+                self.row(i, &mut ri);
+                // entry (i, j) and, off the diagonal, its mirror (j, i)
+                for &(ca, ta) in &ri {
+                    for &(cb, tb) in &rj {
+                        let w = ta * v * tb;
+                        if ca >= cb {
+                            trip.push(Triplet::new(ca, cb, w));
+                        }
+                        if i != j && cb >= ca {
+                            trip.push(Triplet::new(cb, ca, w));
+                        }
+                    }
+                }
+            }
+        }
+        for (b, mm) in extra {
+            for c in 0..6 {
+                for r in c..6 {
+                    trip.push(Triplet::new(b + r, b + c, mm[(r, c)]));
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(self.n, self.n, &trip)
+            .expect("indices are within the new numbering")
+    }
+
+    /// The new DOF indices of the interface points (6 per point, in point order).
+    pub fn boundary(&self) -> Vec<usize> {
+        self.boundary_start.iter().flat_map(|&b| b..b + 6).collect()
+    }
+
+    /// Expand a vector on the new DOFs to all full DOFs `6 · node + k` of the mesh (slaves by
+    /// the rigid links, ground-fixed and inactive DOFs zero).
+    pub fn expand(&self, v: &[f64]) -> Vec<f64> {
+        let dofs = &self.assembler.dofs;
+        let mut out = vec![0.0; dofs.free.len()];
+        let mut r = Vec::with_capacity(3);
+        for (i, &f) in dofs.full.iter().enumerate() {
+            self.row(i, &mut r);
+            out[f as usize] = r.iter().map(|&(c, t)| t * v[c]).sum();
+        }
+        out
+    }
+
+    /// The node tag and DOF name of new DOF `i`, for messages.
+    pub fn describe(&self, model: &ShellModel, i: usize) -> (u64, &'static str) {
+        if let Some(f) = self.new_of_free.iter().position(|&x| x as usize == i) {
+            return self.assembler.describe(model, f);
+        }
+        (0, "master")
+    }
+}

@@ -1,0 +1,110 @@
+//! Stress modes: the element surface stresses of each retained shape, so that the stress at
+//! any time is the modal superposition `σ(t) = Σ_i q_i(t) σ_i` (linear elasticity: stress is
+//! linear in the displacements, and `u(t) = Σ_i q_i(t) φ_i`).
+//!
+//! Per element and mode, six numbers at the element centroid in the element's local frame
+//! (see [`crate::element::ShellStress`]): σx, σy, τxy at the top surface (z = +t/2), then at
+//! the bottom surface. Von Mises is not linear, so it is computed after superposition.
+
+use faer::MatRef;
+use nalgebra::SVector;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::element::ShellStress;
+use crate::model::{ShellElement, ShellModel};
+
+/// Components stored per element and mode.
+pub const STRESS_COMPONENTS: usize = 6;
+
+/// Stress modes, stored compactly in `f32` (Pa).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StressModes {
+    /// Mesh tag of each shell element, in the order of the values.
+    pub element_tags: Vec<u64>,
+    /// Number of modes.
+    pub n_modes: usize,
+    /// `values[(mode · n_elements + element) · 6 + c]`, c = top σx, σy, τxy, bottom σx, σy, τxy.
+    pub values: Vec<f32>,
+}
+
+impl StressModes {
+    /// Number of elements.
+    pub fn n_elements(&self) -> usize {
+        self.element_tags.len()
+    }
+
+    /// The six components of element `e` for modal coordinates `q` (superposition in f64).
+    pub fn superpose(&self, e: usize, q: &[f64]) -> [f64; STRESS_COMPONENTS] {
+        let ne = self.n_elements();
+        let mut s = [0.0; STRESS_COMPONENTS];
+        for (i, qi) in q.iter().enumerate().take(self.n_modes) {
+            let base = (i * ne + e) * STRESS_COMPONENTS;
+            for (c, sc) in s.iter_mut().enumerate() {
+                *sc += qi * f64::from(self.values[base + c]);
+            }
+        }
+        s
+    }
+}
+
+/// The six stored components of a stress state.
+pub fn components(s: &ShellStress) -> [f64; STRESS_COMPONENTS] {
+    [
+        s.top.sx,
+        s.top.sy,
+        s.top.txy,
+        s.bottom.sx,
+        s.bottom.sy,
+        s.bottom.txy,
+    ]
+}
+
+/// Centroid stress of shell element `k` of `model` for the full-DOF displacement `u`
+/// (`6 · node + k`).
+pub fn element_stress(model: &ShellModel, k: usize, u: &[f64]) -> ShellStress {
+    let nodes = model.element_nodes(k);
+    let gather = |i: usize| {
+        let n = nodes[i / 6] as usize;
+        u[6 * n + i % 6]
+    };
+    match &model.elements[k] {
+        ShellElement::Quad(q) => {
+            q.stress_at_centroid(&SVector::<f64, 24>::from_fn(|i, _| gather(i)))
+        }
+        ShellElement::Triangle(t) => {
+            t.stress_at_centroid(&SVector::<f64, 18>::from_fn(|i, _| gather(i)))
+        }
+    }
+}
+
+/// Stress modes of the full-DOF shapes `shapes` (`6 · nodes × modes`).
+pub fn stress_modes(model: &ShellModel, shapes: MatRef<'_, f64>) -> StressModes {
+    let ne = model.elements.len();
+    let nm = shapes.ncols();
+    let mut values = vec![0.0f32; nm * ne * STRESS_COMPONENTS];
+    values
+        .par_chunks_mut(ne * STRESS_COMPONENTS)
+        .enumerate()
+        .for_each(|(i, out)| {
+            let u: Vec<f64> = shapes.col(i).iter().copied().collect();
+            for k in 0..ne {
+                let c = components(&element_stress(model, k, &u));
+                for (o, v) in out[k * STRESS_COMPONENTS..(k + 1) * STRESS_COMPONENTS]
+                    .iter_mut()
+                    .zip(c)
+                {
+                    *o = v as f32;
+                }
+            }
+        });
+    StressModes {
+        element_tags: model
+            .mesh_element
+            .iter()
+            .map(|&i| model.mesh.elements[i as usize].tag)
+            .collect(),
+        n_modes: nm,
+        values,
+    }
+}
