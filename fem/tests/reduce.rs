@@ -600,3 +600,54 @@ fn file_round_trip_and_typed_errors() {
     assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
     assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
 }
+
+/// Timing on the 37k-quad cabinet (4 node interface points, 20 fixed-interface modes); run
+/// with `cargo test -p fem --release -- --ignored reduce::cabinet_37k --nocapture`.
+#[test]
+#[ignore = "timing on the 37k cabinet: about 100 s with the eigen-solver on main"]
+fn cabinet_37k_reduction_timing() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_37k.msh");
+    let bytes = std::fs::read(&path).unwrap();
+    let t0 = std::time::Instant::now();
+    let (mesh, _) = fem::io::msh::parse_msh(&bytes, "cabinet_37k.msh").unwrap();
+    let model = ShellModelBuilder::new(mesh, steel(1e-3)).build().unwrap();
+    let read_s = t0.elapsed().as_secs_f64();
+    let opts = ReduceOptions {
+        interface: INTERFACE_GROUPS
+            .iter()
+            .map(|g| {
+                InterfacePoint::node(g).with_mass(PointMass::diagonal(1e-6, [1e-6; 3]).unwrap())
+            })
+            .collect(),
+        ground: feet(),
+        modes: ModeSelection::Count(20),
+        eigen: EigenParams {
+            // the default basis (54 columns) and residual target 1e-8 do not converge here in
+            // 100 restarts with the eigen-solver on main (15 of 20 modes)
+            max_basis: Some(96),
+            residual_target: 1e-7,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let (body, info) = reduce(
+        &model,
+        &opts,
+        MeshSource::from_bytes("cabinet_37k.msh", &bytes),
+    )
+    .unwrap();
+    let t1 = std::time::Instant::now();
+    let file = body.to_bytes();
+    let back = ReducedBody::from_bytes_with_mesh(&file, &bytes).unwrap();
+    let load_s = t1.elapsed().as_secs_f64();
+    assert_eq!(back.n_modes(), 44);
+    eprintln!(
+        "read+model {read_s:.2} s; reduce {info:?}; file {} bytes, save+load {load_s:.3} s; first modes {:?}",
+        file.len(),
+        body.modes
+            .iter()
+            .take(6)
+            .map(|m| m.frequency_hz)
+            .collect::<Vec<_>>()
+    );
+}

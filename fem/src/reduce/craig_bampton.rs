@@ -212,6 +212,8 @@ pub fn craig_bampton(
     } else {
         let mut p = params.clone();
         p.n_modes = n_wanted;
+        // K_ii is positive definite (factored above), so shift at zero unless told otherwise
+        p.shift = p.shift.or(Some(0.0));
         let sol =
             solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p).map_err(singular)?;
         (sol.vectors, sol.eigenvalues, sol.info)
@@ -247,7 +249,8 @@ pub fn craig_bampton(
     })
 }
 
-/// Dense `K̂ q = ω² M̂ q` by the spectral transformation (see the module docs): returns `Q`
+/// Dense `K̂ q = ω² M̂ q` by the spectral transformation (see the module docs), then one
+/// Gram–Schmidt pass in M̂ and a Rayleigh–Ritz step on `ZᵀK̂Z`: returns `Q`
 /// (`QᵀM̂Q = I`), the Rayleigh quotients ω² ascending and the number of rigid-body shapes
 /// (`|ω²| ≤ max(rigid_tolerance, 1e-9) · tr(K̂)/tr(M̂)`).
 ///
@@ -306,15 +309,16 @@ pub fn orthonormalise(
         solve_lower_triangular_in_place(lg.as_ref(), zt.as_mut(), faer::Par::Seq);
         z = zt.transpose().to_owned();
     }
-    let kz = k * &z;
-    let mut lam: Vec<f64> = (0..n)
-        .map(|j| (0..n).map(|i| z[(i, j)] * kz[(i, j)]).sum())
-        .collect();
-    // sort ascending (the Gram–Schmidt pass keeps the order up to round-off)
-    let mut idx: Vec<usize> = (0..n).collect();
-    idx.sort_by(|&a, &b| lam[a].total_cmp(&lam[b]));
-    let z = Mat::from_fn(n, n, |i, j| z[(i, idx[j])]);
-    lam = idx.iter().map(|&i| lam[i]).collect();
+    // Final Rayleigh–Ritz in the M̂-orthonormal basis: the standard symmetric problem
+    // (ZᵀK̂Z) w = ω² w diagonalises the modal stiffness to round-off of its largest entry (the
+    // spectral transformation alone leaves errors of ε·ω²/|σ| in the high shapes).
+    let kz = z.transpose() * k * &z;
+    let kz = Mat::from_fn(n, n, |i, j| 0.5 * (kz[(i, j)] + kz[(j, i)]));
+    let evd = kz
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| ReduceError::Eigen(EigenError::Factorization(format!("{e:?}"))))?;
+    let z = &z * evd.U();
+    let lam: Vec<f64> = (0..n).map(|i| evd.S().column_vector()[i]).collect();
     let thr = rigid_tolerance.max(1e-9) * s;
     let n_rigid = lam.iter().filter(|l| l.abs() <= thr).count();
     Ok((z, lam, n_rigid))
