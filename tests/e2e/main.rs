@@ -3,6 +3,7 @@
 
 mod mesh_info;
 mod modal;
+mod reduce;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

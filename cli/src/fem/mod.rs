@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod mesh_info;
 mod modal;
+mod reduce;
 mod sidecar;
 
 /// drumvib finite-element tools.
@@ -25,6 +26,16 @@ pub struct FemCli {
 enum FemCommand {
     /// Natural frequencies and mode shapes (shift-invert block Lanczos).
     Modal(Box<modal::ModalArgs>),
+    /// Craig-Bampton reduced flexible body (the MNF equivalent) with interface points and stress modes.
+    Reduce(Box<reduce::ReduceArgs>),
+    /// Summarise a reduced flexible body file.
+    Inspect {
+        /// The reduced body file.
+        file: PathBuf,
+        /// Also write the summary as JSON.
+        #[arg(long, value_name = "PATH")]
+        json: Option<PathBuf>,
+    },
     /// Summarise a Gmsh mesh: element counts, groups, bounding box, area and quality.
     MeshInfo {
         /// The mesh file (MSH 2.2 or 4.1, ASCII or binary, optionally .gz).
@@ -41,6 +52,8 @@ pub fn fem_main() -> ExitCode {
     let result = match cli.command {
         FemCommand::MeshInfo { mesh, json } => mesh_info::run(&mesh, json.as_deref()),
         FemCommand::Modal(a) => modal::run(&a),
+        FemCommand::Reduce(a) => reduce::run(&a),
+        FemCommand::Inspect { file, json } => reduce::inspect(&file, json.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -16,14 +16,11 @@ use fem::model::{ShellModel, ShellModelBuilder, WARPING_LIMIT};
 use super::sidecar;
 use crate::output::{print_stdout, write_atomic};
 
-/// Options of `fem modal`.
+/// The model options shared by `fem modal` and `fem reduce`.
 #[derive(Debug, Args)]
-pub struct ModalArgs {
+pub struct ModelArgs {
     /// The mesh file (MSH 2.2 or 4.1, ASCII or binary, optionally .gz).
     pub mesh: PathBuf,
-    /// Number of elastic modes.
-    #[arg(long, default_value_t = 6)]
-    pub modes: usize,
     /// Support: GROUP (clamp all six DOFs) or GROUP:ux,uy,uz,rx,ry,rz. Repeatable; none = free-free.
     #[arg(long = "fix", value_name = "GROUP[:DOFS]")]
     pub fix: Vec<String>,
@@ -48,6 +45,16 @@ pub struct ModalArgs {
     /// Lumped instead of consistent mass.
     #[arg(long)]
     pub lumped: bool,
+}
+
+/// Options of `fem modal`.
+#[derive(Debug, Args)]
+pub struct ModalArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Number of elastic modes.
+    #[arg(long, default_value_t = 6)]
+    pub modes: usize,
     /// Write the results as JSON.
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
@@ -60,13 +67,14 @@ pub struct ModalArgs {
 }
 
 /// What the model was built from, for the report.
-struct Setup {
-    model: ShellModel,
-    fixes: Vec<Fix>,
-    notes: Vec<String>,
+pub struct Setup {
+    pub model: ShellModel,
+    pub fixes: Vec<Fix>,
+    pub notes: Vec<String>,
 }
 
-fn setup(a: &ModalArgs) -> anyhow::Result<Setup> {
+/// Read the mesh and build the model from the command line and the sidecar.
+pub fn setup(a: &ModelArgs) -> anyhow::Result<Setup> {
     let (mesh, _format) = read_msh(&a.mesh)?;
     let mut notes = Vec::new();
     let cli_sections = a.thickness.is_some() || !a.section.is_empty();
@@ -201,14 +209,14 @@ fn setup(a: &ModalArgs) -> anyhow::Result<Setup> {
 
 pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    let s = setup(a)?;
+    let s = setup(&a.model)?;
     let read_s = t0.elapsed().as_secs_f64();
     if a.modes == 0 {
         bail!("--modes must be at least 1");
     }
     let opts = ModalOptions {
         n_modes: a.modes,
-        mass: if a.lumped {
+        mass: if a.model.lumped {
             MassKind::Lumped
         } else {
             MassKind::Consistent
@@ -250,9 +258,13 @@ fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
         writeln!(
             o,
             "{}: {} modes, supports: {supports}, {} mass",
-            a.mesh.display(),
+            a.model.mesh.display(),
             a.modes,
-            if a.lumped { "lumped" } else { "consistent" }
+            if a.model.lumped {
+                "lumped"
+            } else {
+                "consistent"
+            }
         )?;
         if r.n_rigid > 0 {
             writeln!(
