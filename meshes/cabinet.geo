@@ -8,25 +8,28 @@
 //
 // Mesh: all-quad, structured.  Every panel is cut into rectangles on a
 // common set of break lines (Xs, Ys, Zs below) so that each piece is a
-// 4-sided transfinite patch; the door opening sits in an O-grid of four
-// patches.  Pieces are glued with BooleanFragments (conforming: shared
+// 4-sided transfinite patch; the door opening sits in an O-grid of eight
+// patches (split every 45 deg).  Beads (stiffening ribs, inward,
+// depth dr) stand on break lines of the side walls, top, back and front.
+// Pieces are glued with BooleanFragments (conforming: shared
 // curves and nodes at every joint).  Every interface point is a corner of
 // some pieces, hence a real mesh node.
 //
 // Parameter: h = target element edge length [m] (set with -setnumber h V
 // or gmsh.parser.setNumber("h", [V]) before opening).  make_meshes.py uses
-// h = 0.0355 (~2k quads), 0.00825 (~37k), 0.0041 (~150k).
+// h = 0.045 (~2k quads), 0.0088 (~37k), 0.0045 (~150k).
 //
 // Physical groups
 //   surfaces : front, back, left, right, top, base_frame, base_cross,
-//              door_ring, rear_flange
+//              door_ring, rear_flange, top_frame (40 mm perimeter of the
+//              top), beads (all stiffening ribs)
 //   curves   : bottom_edge (outer bottom edges of the four walls, y = 0)
 //   points   : feet (4 bottom corners), spring_top_left, spring_top_right,
 //              damper_bottom_left, damper_bottom_right (one node each)
 
 SetFactory("OpenCASCADE");
 If (!Exists(h))
-  h = 0.036;   // default: the ~2k-quad mesh
+  h = 0.045;   // default: the ~2k-quad mesh
 EndIf
 
 W  = 0.595;      // width  (Z)
