@@ -18,8 +18,14 @@ fn summarises_the_bundled_cabinet_and_writes_json() {
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("meshes/cabinet_2k.expected.json")).unwrap(),
+    )
+    .unwrap();
+    let nodes = expected["num_nodes"].as_u64().unwrap();
+    let node_line = format!("nodes     {nodes}");
     for needle in [
-        "nodes     2126",
+        node_line.as_str(),
         "quad",
         "feet",
         "spring_top_left",
@@ -30,12 +36,8 @@ fn summarises_the_bundled_cabinet_and_writes_json() {
     }
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(v["nodes"], 2126);
+    assert_eq!(v["nodes"].as_u64(), Some(nodes));
     assert_eq!(v["format"]["version"], "4.1");
-    let expected: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("meshes/cabinet_2k.expected.json")).unwrap(),
-    )
-    .unwrap();
     let area = v["shell_area_m2"].as_f64().unwrap();
     let want = expected["total_area"].as_f64().unwrap();
     assert!((area - want).abs() < 1e-9 * want, "{area} vs {want}");
