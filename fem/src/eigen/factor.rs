@@ -40,9 +40,12 @@ use super::EigenError;
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Ordering {
-    /// faer's approximate minimum degree ordering (the default).
-    #[default]
+    /// faer's approximate minimum degree ordering on the DOF graph.
     Amd,
+    /// AMD on the graph of supervariables (consecutive indistinguishable DOFs: the nodes of a
+    /// shell model), expanded to DOFs (the default; see [`super::ordering`]).
+    #[default]
+    SupervariableAmd,
     /// No reordering (for tests and already-ordered matrices).
     Identity,
     /// A caller-supplied permutation `fwd`: new position `i` holds original DOF `fwd[i]`
@@ -167,6 +170,10 @@ impl ShiftedSymbolic {
         let ordering = match ordering {
             Ordering::Identity => {
                 ident = Ordering::Custom((0..n).collect());
+                &ident
+            }
+            Ordering::SupervariableAmd => {
+                ident = Ordering::Custom(super::ordering::supervariable_amd(pattern.as_ref())?);
                 &ident
             }
             o => o,

@@ -217,6 +217,14 @@ impl Ctx<'_, '_> {
     }
 }
 
+/// `op(a) · b` with the explicit parallelism `par` (faer's `*` operator uses the global
+/// parallelism, whose thread barriers cost more than the product on a loaded 2-core machine).
+fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    let mut c = Mat::<f64>::zeros(a.nrows(), b.ncols());
+    faer::linalg::matmul::matmul(c.as_mut(), faer::Accum::Replace, a, b, 1.0, par);
+    c
+}
+
 /// `x -= V (Wᵀ x)` twice; returns the accumulated coefficients `Wᵀ x` (p × b).
 fn project_out(
     v: MatRef<'_, f64>,
@@ -229,7 +237,7 @@ fn project_out(
         return h;
     }
     for _ in 0..2 {
-        let c = w.transpose() * x.rb();
+        let c = mm(w.transpose(), x.rb(), par);
         faer::linalg::matmul::matmul(x.rb_mut(), faer::Accum::Add, v, c.as_ref(), -1.0, par);
         h += &c;
     }
@@ -534,7 +542,7 @@ fn solve_once(
         let theta: Vec<f64> = (0..j).map(|i| evd.S().column_vector()[i]).collect();
         let y = evd.U().to_owned();
         let bfull = t.submatrix(j, 0, b, j).to_owned();
-        let by = &bfull * &y; // b × j
+        let by = mm(bfull.as_ref(), y.as_ref(), ctx.par); // b × j
         let rho: Vec<f64> = (0..j).map(|i| by.col(i).norm_l2()).collect();
         let mut order: Vec<usize> = (0..j).collect();
         order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs()));
@@ -568,7 +576,7 @@ fn solve_once(
         if complete {
             // ---- extract, refine by Rayleigh quotients, verify residuals ----
             let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
-            let mut phi = v.subcols(0, j) * &ysel;
+            let mut phi = mm(v.subcols(0, j), ysel.as_ref(), ctx.par);
             let kp = sym_lower_mul(k, phi.as_ref(), ctx.par);
             let mp = sym_lower_mul(m, phi.as_ref(), ctx.par);
             ctx.matvecs += 2 * count;
@@ -672,8 +680,8 @@ fn solve_once(
         let nkeep = (nev + (j - nev.min(j)) / 2).max(nev).min(j - b);
         let keep: Vec<usize> = order[..nkeep].to_vec();
         let yk = Mat::<f64>::from_fn(j, nkeep, |r, c| y[(r, keep[c])]);
-        let nv = v.subcols(0, j) * &yk;
-        let nw = w.subcols(0, j) * &yk;
+        let nv = mm(v.subcols(0, j), yk.as_ref(), ctx.par);
+        let nw = mm(w.subcols(0, j), yk.as_ref(), ctx.par);
         let resid_v = v.subcols(j, b).to_owned();
         let resid_w = w.subcols(j, b).to_owned();
         v.subcols_mut(0, nkeep).copy_from(&nv);
@@ -704,7 +712,7 @@ fn rayleigh_ritz(
 ) -> Option<(Vec<f64>, Mat<f64>)> {
     let c = x.ncols();
     let mx = sym_lower_mul(m, x, par);
-    let g = x.transpose() * &mx;
+    let g = mm(x.transpose(), mx.as_ref(), par);
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
     // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ
@@ -712,9 +720,9 @@ fn rayleigh_ritz(
     faer::linalg::triangular_solve::solve_lower_triangular_in_place(llt.L(), qt.as_mut(), par);
     let q = qt.transpose().to_owned();
     let kq = sym_lower_mul(k, q.as_ref(), par);
-    let h = q.transpose() * &kq;
+    let h = mm(q.transpose(), kq.as_ref(), par);
     let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;
     let lam: Vec<f64> = (0..c).map(|i| evd.S().column_vector()[i]).collect();
-    Some((lam, &q * evd.U()))
+    Some((lam, mm(q.as_ref(), evd.U(), par)))
 }

@@ -40,6 +40,7 @@
 mod dense;
 mod factor;
 mod lanczos;
+pub mod ordering;
 mod spmv;
 
 use std::time::Duration;
@@ -185,7 +186,7 @@ pub struct EigenParams {
     /// Eigenvalues closer than `cluster_tolerance` (relative) are one cluster: a cluster cut by
     /// the requested count is reported whole, so the Sturm check is well defined. Default 1e-6.
     pub cluster_tolerance: f64,
-    /// Fill-reducing ordering. Default AMD.
+    /// Fill-reducing ordering. Default [`Ordering::SupervariableAmd`].
     pub ordering: Ordering,
     /// Factorisation used for indefinite shifts and the Sturm check. Default [`FactorKind::Lblt`].
     pub indefinite_factor: FactorKind,
@@ -214,7 +215,7 @@ impl Default for EigenParams {
             rigid_tolerance: 1e-10,
             pivot_tolerance: 1e-13,
             cluster_tolerance: 1e-6,
-            ordering: Ordering::Amd,
+            ordering: Ordering::SupervariableAmd,
             indefinite_factor: FactorKind::Lblt,
             par: Par::Seq,
             require_definite: false,
@@ -329,7 +330,15 @@ pub fn participation(
         });
     }
     let mr = sym_lower_mul(m_lower, r, par);
-    let factors = phi.transpose() * &mr;
+    let mut factors = Mat::<f64>::zeros(phi.ncols(), mr.ncols());
+    faer::linalg::matmul::matmul(
+        factors.as_mut(),
+        faer::Accum::Replace,
+        phi.transpose(),
+        mr.as_ref(),
+        1.0,
+        par,
+    );
     let effective_mass = Mat::from_fn(factors.nrows(), factors.ncols(), |i, j| {
         factors[(i, j)].powi(2)
     });
