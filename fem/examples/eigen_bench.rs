@@ -34,10 +34,15 @@ fn main() {
                 params.block_size = args[i + 1].parse().expect("block");
                 i += 1;
             }
+            "--basis" => {
+                params.max_basis = Some(args[i + 1].parse().expect("basis"));
+                i += 1;
+            }
             "--modes" => {
                 params.n_modes = args[i + 1].parse().expect("modes");
                 i += 1;
             }
+            "--factor-only" => {}
             "--rayon" => params.par = fem::faer::Par::rayon(0),
             a => panic!("unknown argument {a}"),
         }
@@ -57,6 +62,31 @@ fn main() {
     } else {
         params.shift = Some(0.0);
         params.require_definite = true;
+    }
+    if args.iter().any(|a| a == "--factor-only") {
+        use fem::eigen::{FactorKind, ShiftedSymbolic};
+        let (k, m) = (sys.k.as_ref(), sys.m.as_ref());
+        let t = Instant::now();
+        let sym = ShiftedSymbolic::new(k, m, &params.ordering).expect("symbolic");
+        println!(
+            "symbolic {:.3} s, nnz(L) {}",
+            t.elapsed().as_secs_f64(),
+            sym.nnz_l()
+        );
+        for (sigma, kind) in [
+            (0.0, FactorKind::Llt),
+            (1.006e4, FactorKind::Lblt),
+            (1.006e4, FactorKind::Ldlt),
+        ] {
+            let t = Instant::now();
+            let f = sym.factor(k, m, sigma, kind, 1e-13, params.par);
+            println!(
+                "{kind:?} at {sigma}: {:.3} s, inertia {:?}",
+                t.elapsed().as_secs_f64(),
+                f.map(|f| f.inertia())
+            );
+        }
+        return;
     }
     let t1 = Instant::now();
     let sol = solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params).expect("solve");

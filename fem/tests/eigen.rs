@@ -422,6 +422,9 @@ fn block_size_one_and_amd_vs_identity() {
             n_modes: 6,
             block_size: b,
             ordering: ord,
+            // the basis of 26 columns (the default before it grew to 4·nev + b) keeps the
+            // b = 1 Krylov space small enough to miss the double eigenvalue (see below)
+            max_basis: if b == 1 { Some(26) } else { None },
             ..Default::default()
         };
         let s = solve_sparse(k.as_ref(), m.as_ref(), &p).unwrap();

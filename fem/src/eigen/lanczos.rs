@@ -27,6 +27,20 @@
 //! 100× and the iteration goes on. Finally `K − σ_c M` is factored at `σ_c` halfway between the
 //! highest reported eigenvalue and the guard, and its negative pivot count must equal the
 //! number reported.
+//!
+//! **Performance notes** (37k-quad cabinet clamped at the feet, 221,280 DOFs, nnz(L) 65.1 M,
+//! 7.2e10 flop per factorisation; `cargo run --release -p fem --example eigen_bench --
+//! meshes/cabinet_37k.msh --fix feet [...]`, single runs on the shared 2-core machine at load
+//! average 7–9, so absolute times are about 2× those of a quiet machine; compare rows):
+//!
+//! | change | predicted | measured |
+//! | --- | --- | --- |
+//! | dense products (`Wᵀx`, `V·Y`, Ritz) with the explicit `par` instead of faer's `*` (global rayon pool; 14 % of profile samples were its barrier) | orthogonalisation −50 % | orthogonalisation 12.5 s → 1.9 s, iteration 20.0 s → 9.3 s |
+//! | node-graph (supervariable) AMD instead of DOF-graph AMD | ordering 1.1 s → 0.3 s, same fill | identical nnz(L) (faer's AMD already merges the 6 DOFs of a node), symbolic time within noise: no gain |
+//! | default basis `max(2·nev, nev+3b)` = 36 → `4·nev + b` = 60 columns | restarts 4 → 1, Ritz time −50 % | restarts 4 → 0, Ritz 2.1–2.5 s → 1.1 s, same 72 solves |
+//! | block size 6 → 8 (basis 64) / 12 | fewer passes over L, −20 % solve time | 84 solves, solve 4.2 → 3.7 s, iteration unchanged within noise; b = 12: 102 solves, slower. Kept 6 |
+//! | `Par::rayon(0)` for factorisation, solves and products | −30 % on 2 cores (quiet) | under load 2× slower (factor 16.3 s vs 9.5 s): kept `Par::Seq` |
+//! | Sturm factorisation by LDLᵀ or LLᵀ-speed kernels instead of LBLᵀ | −10 % of one factorisation | LLᵀ 3.72 s, LBLᵀ 4.17 s, LDLᵀ 3.64 s: not changed (LBLᵀ kept for a robust inertia) |
 
 use std::time::{Duration, Instant};
 
@@ -438,7 +452,7 @@ fn solve_once(
     }
     let mut mcap = params
         .max_basis
-        .unwrap_or((2 * nev0).max(nev0 + 3 * b))
+        .unwrap_or((4 * nev0 + b).max(nev0 + 3 * b))
         .max(nev0 + 2 * b);
     mcap = mcap.div_ceil(b) * b;
     if mcap + b > n {

@@ -176,7 +176,7 @@ pub struct EigenParams {
     pub residual_target: f64,
     /// Maximum number of thick restarts. Default 100.
     pub max_restarts: usize,
-    /// Maximum Lanczos basis size (columns). `None`: `max(2·nev, nev + 3b)` rounded up to blocks,
+    /// Maximum Lanczos basis size (columns). `None`: `max(4·nev + b, nev + 3b)` rounded up to blocks,
     /// with `nev = n_modes + 7`.
     pub max_basis: Option<usize>,
     /// A mode is rigid when `|λ| ≤ rigid_tolerance · tr(K)/tr(M)`. Default 1e-10.

@@ -29,13 +29,13 @@ pub fn consecutive_supervariables(
     let mut start = Vec::with_capacity(n / 6 + 1);
     let mut super_of = vec![0usize; n];
     let mut s = 0usize;
-    for j in 0..n {
+    for (j, sj) in super_of.iter_mut().enumerate() {
         let same = j > 0 && adj.closed(j - 1) == adj.closed(j);
         if !same {
             start.push(j);
             s = start.len() - 1;
         }
-        super_of[j] = s;
+        *sj = s;
     }
     start.push(n);
     (start, super_of)
@@ -182,7 +182,7 @@ mod tests {
         assert_eq!(start, (0..=7).map(|a| 6 * a).collect::<Vec<_>>());
         assert!((0..42).all(|j| super_of[j] == j / 6));
         let fwd = supervariable_amd(s.as_ref()).unwrap();
-        let mut seen = vec![false; 42];
+        let mut seen = [false; 42];
         for &f in &fwd {
             assert!(!seen[f]);
             seen[f] = true;
