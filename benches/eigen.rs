@@ -11,7 +11,10 @@ use fem::faer::{Mat, Par};
 
 type Sp = SparseColMat<usize, f64>;
 
-/// `K_e = s_e (L_q ⊗ S)`, `M_e = s_e (M_q ⊗ D)` per cell (see `fem/examples/eigen_perf.rs`).
+/// `K_e = s_e (L_q ⊗ S)`, `M_e = s_e (M_q ⊗ D)` per cell: the bilinear quad Laplacian `L_q`
+/// and its consistent mass `M_q`, a fixed SPD 6×6 coupling `S`, `D = diag(1,1,1,r,r,r)`, and a
+/// seeded random factor `s_e ∈ [0.5, 1.5]`. For timings on the real cabinet use
+/// `cargo run --release -p fem --example eigen_bench -- meshes/cabinet_37k.msh --fix feet`.
 fn grid6(nc: usize) -> (Sp, Sp) {
     let nn = nc + 1;
     let n = 6 * nn * nn;
