@@ -8,7 +8,7 @@
 //! the result does not depend on the number of threads.
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use nalgebra::DMatrix;
+use nalgebra::{Dim, Matrix, RawStorage};
 use rayon::prelude::*;
 
 use crate::constraint::DOF_NAMES;
@@ -227,25 +227,32 @@ impl Assembler {
         const CHUNK: usize = 2048;
         for start in (0..ne).step_by(CHUNK) {
             let end = (start + CHUNK).min(ne);
-            let mats: Vec<DMatrix<f64>> = (start..end)
+            let mats: Vec<ElementMatrix> = (start..end)
                 .into_par_iter()
                 .map(|k| element_matrix(&model.elements[k], op))
                 .collect();
             for (k, m) in (start..end).zip(&mats) {
-                self.scatter(k, m, &mut values);
+                match m {
+                    ElementMatrix::Quad(m) => self.scatter(k, m, &mut values),
+                    ElementMatrix::Triangle(m) => self.scatter(k, m, &mut values),
+                }
             }
         }
         if let Operator::Mass(_) = op {
             for (p, (_, pm)) in model.point_masses.iter().enumerate() {
-                let m = pm.mass_matrix();
-                let dm = DMatrix::from_fn(6, 6, |i, j| m[(i, j)]);
-                self.scatter(ne + p, &dm, &mut values);
+                self.scatter(ne + p, &pm.mass_matrix(), &mut values);
             }
         }
         SparseColMat::new(self.symbolic.clone(), values)
     }
 
-    fn scatter(&self, k: usize, m: &DMatrix<f64>, values: &mut [f64]) {
+    /// Add the lower triangle of element `k`'s matrix `m` into `values`.
+    fn scatter<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+        &self,
+        k: usize,
+        m: &Matrix<f64, R, C, S>,
+        values: &mut [f64],
+    ) {
         let pos = &self.positions[self.offsets[k]..self.offsets[k + 1]];
         let n = m.nrows();
         let mut t = 0;
@@ -267,24 +274,20 @@ impl Assembler {
     }
 }
 
-fn element_matrix(e: &ShellElement, op: Operator) -> DMatrix<f64> {
+/// An element matrix, kept at its fixed size (no heap allocation per element; the size
+/// difference of the variants is the point, so they are not boxed).
+#[allow(clippy::large_enum_variant)]
+enum ElementMatrix {
+    Quad(crate::element::Matrix24),
+    Triangle(crate::element::Matrix18),
+}
+
+fn element_matrix(e: &ShellElement, op: Operator) -> ElementMatrix {
     match (e, op) {
-        (ShellElement::Quad(q), Operator::Stiffness) => {
-            let k = q.stiffness();
-            DMatrix::from_fn(24, 24, |i, j| k[(i, j)])
-        }
-        (ShellElement::Quad(q), Operator::Mass(kind)) => {
-            let m = q.mass(kind);
-            DMatrix::from_fn(24, 24, |i, j| m[(i, j)])
-        }
-        (ShellElement::Triangle(t), Operator::Stiffness) => {
-            let k = t.stiffness();
-            DMatrix::from_fn(18, 18, |i, j| k[(i, j)])
-        }
-        (ShellElement::Triangle(t), Operator::Mass(kind)) => {
-            let m = t.mass(kind);
-            DMatrix::from_fn(18, 18, |i, j| m[(i, j)])
-        }
+        (ShellElement::Quad(q), Operator::Stiffness) => ElementMatrix::Quad(q.stiffness()),
+        (ShellElement::Quad(q), Operator::Mass(kind)) => ElementMatrix::Quad(q.mass(kind)),
+        (ShellElement::Triangle(t), Operator::Stiffness) => ElementMatrix::Triangle(t.stiffness()),
+        (ShellElement::Triangle(t), Operator::Mass(kind)) => ElementMatrix::Triangle(t.mass(kind)),
     }
 }
 

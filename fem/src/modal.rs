@@ -151,8 +151,21 @@ pub fn assemble_system(
 /// [`FemError::Singular`] naming the node and DOF of a mechanism, and the errors of the
 /// eigen-solver ([`FemError::Eigen`]: no convergence, missed modes).
 pub fn modal(model: &ShellModel, opts: &ModalOptions) -> Result<ModalResult, FemError> {
-    let t0 = Instant::now();
     let sys = assemble_system(model, &opts.fixes, opts.mass)?;
+    modal_with_system(model, &sys, opts)
+}
+
+/// [`modal`] on a system already assembled by [`assemble_system`] with the same supports
+/// and mass kind as `opts` (so an export of K and M and the analysis share one assembly).
+///
+/// # Errors
+/// As [`modal`].
+pub fn modal_with_system(
+    model: &ShellModel,
+    sys: &System,
+    opts: &ModalOptions,
+) -> Result<ModalResult, FemError> {
+    let t0 = Instant::now();
     let free_free = opts.fixes.is_empty();
     let mut params = opts.eigen.clone();
     params.n_modes = opts.n_modes;
@@ -225,7 +238,7 @@ pub fn modal(model: &ShellModel, opts: &ModalOptions) -> Result<ModalResult, Fem
         symbolic_s: info.symbolic_time.as_secs_f64(),
         factorization_s: info.factorization_time.as_secs_f64(),
         lanczos_s: info.iteration_time.as_secs_f64(),
-        total_s: t0.elapsed().as_secs_f64(),
+        total_s: (sys.pattern_time + sys.assembly_time + t0.elapsed()).as_secs_f64(),
     };
     Ok(ModalResult {
         modes,

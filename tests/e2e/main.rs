@@ -22,6 +22,18 @@ pub fn fem(args: &[&str]) -> Output {
         .expect("the fem binary runs")
 }
 
+/// Run `fem` with `args`, require success, and return its standard output.
+pub fn fem_ok(args: &[&str]) -> String {
+    let out = fem(args);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "fem {args:?} failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
 /// A fresh empty folder under the target directory for one test's outputs.
 pub fn scratch(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);

@@ -1,23 +1,17 @@
 //! `fem mesh-info`.
 
-use crate::{fem, root, scratch};
+use crate::{fem, fem_ok, root, scratch};
 
 #[test]
 fn summarises_the_bundled_cabinet_and_writes_json() {
     let dir = scratch("mesh_info_json");
     let json = dir.join("cabinet.json");
-    let out = fem(&[
+    let stdout = fem_ok(&[
         "mesh-info",
         "meshes/cabinet_2k.msh",
         "--json",
         json.to_str().unwrap(),
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let expected: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(root().join("meshes/cabinet_2k.expected.json")).unwrap(),
     )

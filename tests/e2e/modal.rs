@@ -1,6 +1,6 @@
 //! `fem modal`.
 
-use crate::{fem, scratch};
+use crate::{fem, fem_ok, scratch};
 
 #[test]
 fn clamped_cabinet_modes_with_json_vtu_and_matrix_market() {
@@ -8,7 +8,7 @@ fn clamped_cabinet_modes_with_json_vtu_and_matrix_market() {
     let json = dir.join("modes.json");
     let vtu = dir.join("modes.vtu");
     let mtx = dir.join("mtx");
-    let out = fem(&[
+    let stdout = fem_ok(&[
         "modal",
         "meshes/cabinet_2k.msh",
         "--modes",
@@ -26,12 +26,6 @@ fn clamped_cabinet_modes_with_json_vtu_and_matrix_market() {
         "--mtx",
         mtx.to_str().unwrap(),
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     for needle in [
         "frequency Hz",
         "rel.resid",
@@ -71,7 +65,7 @@ fn clamped_cabinet_modes_with_json_vtu_and_matrix_market() {
 
 #[test]
 fn free_free_reports_rigid_modes_apart() {
-    let out = fem(&[
+    let stdout = fem_ok(&[
         "modal",
         "meshes/cabinet_2k.msh",
         "--modes",
@@ -79,12 +73,6 @@ fn free_free_reports_rigid_modes_apart() {
         "--thickness",
         "1mm",
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert!(stdout.contains("rigid-body modes: 6"), "{stdout}");
     assert!(stdout.contains("free-free"), "{stdout}");
 }
@@ -137,13 +125,7 @@ fn a_sidecar_beside_the_mesh_supplies_sections_and_supports() {
     )
     .unwrap();
     let mesh = dir.join("box.msh");
-    let out = fem(&["modal", mesh.to_str().unwrap(), "--modes", "2"]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = fem_ok(&["modal", mesh.to_str().unwrap(), "--modes", "2"]);
     assert!(
         stdout.contains("box.toml") && stdout.contains("supports: feet"),
         "{stdout}"

@@ -1,6 +1,6 @@
 //! `fem reduce` and `fem inspect`.
 
-use crate::{fem, scratch};
+use crate::{fem, fem_ok, scratch};
 
 #[test]
 fn reduce_then_inspect_the_cabinet() {
@@ -8,7 +8,7 @@ fn reduce_then_inspect_the_cabinet() {
     let body = dir.join("cabinet.dvb");
     let json = dir.join("inspect.json");
     let vtu = dir.join("shapes.vtu");
-    let out = fem(&[
+    let stdout = fem_ok(&[
         "reduce",
         "meshes/cabinet_2k.msh",
         "--thickness",
@@ -30,12 +30,6 @@ fn reduce_then_inspect_the_cabinet() {
         "--vtu",
         vtu.to_str().unwrap(),
     ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert!(
         stdout.contains("spider to") && stdout.contains("stress modes: yes"),
         "{stdout}"

@@ -10,7 +10,7 @@ use coupling::units::{Kind, parse};
 use fem::constraint::Fix;
 use fem::element::{MassKind, Material, PointMass, ShellSection};
 use fem::io::msh::read_msh;
-use fem::modal::{ModalOptions, ModalResult, modal};
+use fem::modal::{ModalOptions, ModalResult, System, assemble_system, modal_with_system};
 use fem::model::{ShellModel, ShellModelBuilder, WARPING_LIMIT};
 
 use super::sidecar;
@@ -224,10 +224,11 @@ pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
         fixes: s.fixes.clone(),
         ..Default::default()
     };
+    let sys = assemble_system(&s.model, &opts.fixes, opts.mass)?;
     if let Some(dir) = &a.mtx {
-        export_mtx(&s.model, &opts, dir)?;
+        export_mtx(&s.model, &sys, dir)?;
     }
-    let r = modal(&s.model, &opts)?;
+    let r = modal_with_system(&s.model, &sys, &opts)?;
     print_stdout(&render(a, &s, &r, read_s));
     if let Some(j) = &a.json {
         write_atomic(j, json(&s, &r, read_s).as_bytes())?;
@@ -407,8 +408,7 @@ fn write_vtu(model: &ShellModel, r: &ModalResult, path: &Path) -> anyhow::Result
     write_atomic(path, &buf)
 }
 
-fn export_mtx(model: &ShellModel, opts: &ModalOptions, dir: &Path) -> anyhow::Result<()> {
-    let sys = fem::modal::assemble_system(model, &opts.fixes, opts.mass)?;
+fn export_mtx(model: &ShellModel, sys: &System, dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     for (name, a) in [("K.mtx", &sys.k), ("M.mtx", &sys.m)] {
         let mut buf = Vec::new();
