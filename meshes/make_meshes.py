@@ -23,7 +23,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 # name -> mesh size h [m]
-SIZES = {"cabinet_2k": 0.045, "cabinet_37k": 0.0088, "cabinet_150k": 0.0045}
+SIZES = {"cabinet_2k": 0.045, "cabinet_10k": 0.017, "cabinet_37k": 0.0088, "cabinet_150k": 0.0045}
 
 
 def mesh_checks(gmsh):
