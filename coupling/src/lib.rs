@@ -1,7 +1,18 @@
 //! drumvib's coupling crate: the place where the finite-element and multibody worlds meet.
-//! It holds the unit-aware quantity parser shared by input files and command lines and the
-//! `machine.toml` model; the rigid–flexible system and its analyses arrive with `couple run`.
+//!
+//! `machine.toml` ([`machine`]) → the reduced cabinet ([`cabinet`], cached by content hash)
+//! → the rigid–flexible multibody system ([`system`]) → the analyses ([`analysis`]: system
+//! modes, frequency response with sweeps, spin-up transient, rigid versus flexible
+//! cabinet) → reports ([`report`]). [`units`] parses quantities written with units.
 #![deny(missing_docs)]
 
-pub mod units;
+pub mod analysis;
+pub mod cabinet;
+pub mod error;
 pub mod machine;
+pub mod report;
+pub mod run;
+pub mod system;
+pub mod units;
+
+pub use error::{Error, Result};

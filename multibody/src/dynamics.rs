@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::element::ElementOutput;
-use crate::model::{Config, ElementHandle, MarkerHandle, Model, rot_log};
+use crate::model::{Config, ElementHandle, FlexHandle, MarkerHandle, Model, rot_log};
 
 /// How the drums (and their unbalance masses) enter the equations.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -95,6 +95,15 @@ pub enum Channel {
         marker: MarkerHandle,
         /// The component.
         dof: Dof,
+    },
+    /// Modal coordinate `mode` of flexible body `body` (unit of the body's shapes; with the
+    /// mass-normalised shapes of a reduced body, kg^½·m). Its history drives the modal
+    /// superposition of stresses (hot spots).
+    Modal {
+        /// The flexible body.
+        body: FlexHandle,
+        /// The mode (0-based).
+        mode: usize,
     },
     /// An element output component (0 for line elements, 0..6 for bushings).
     Element {
@@ -298,6 +307,14 @@ impl Model {
                         let th = rot_log(&(k.rot * rot0.transpose()));
                         th[dof as usize - 3]
                     }
+                }
+            }
+            Channel::Modal { body, mode } => {
+                let f = &self.flex[body.0];
+                if mode < f.m.nrows() {
+                    cfg.q[f.offset + mode]
+                } else {
+                    f64::NAN
                 }
             }
             Channel::Element {

@@ -192,3 +192,46 @@ fn bushing_coupled_rigid_body_matches_assembled_reference() {
         );
     }
 }
+
+/// A modal channel reads the modal coordinate itself: free vibration of one mode from an
+/// initial modal displacement follows `q₀ e^{−ζωt} (cos ω_d t + ζω/ω_d sin ω_d t)`.
+#[test]
+fn modal_channel_is_the_modal_coordinate() {
+    let fb = beam(20, 2, 0.02);
+    let mut model = Model::new();
+    let h = model.insert_flexible(&fb).unwrap();
+    let mut cfg = model.initial_config();
+    cfg.q[0] = 1e-3;
+    let st = State::at_rest(cfg, 0.0, model.n_dofs());
+    let w = fb.stiffness[(0, 0)].sqrt();
+    let period = 2.0 * PI / w;
+    let grid: Vec<f64> = (0..=200).map(|i| i as f64 * period / 50.0).collect();
+    let ch = [
+        Channel::Modal { body: h, mode: 0 },
+        Channel::Modal { body: h, mode: 1 },
+        Channel::Modal { body: h, mode: 7 },
+    ];
+    let sim = simulate(
+        &model,
+        &st,
+        &grid,
+        &ch,
+        &GeneralizedAlpha {
+            step: StepControl::Fixed(period / 400.0),
+            rho_inf: 1.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let z = 0.02;
+    let wd = w * (1.0f64 - z * z).sqrt();
+    for (t, v) in grid.iter().zip(&sim.values[0]) {
+        let exact = 1e-3 * (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin());
+        assert!((v - exact).abs() < 2e-6, "t {t}: {v} vs {exact}");
+    }
+    assert!(sim.values[1].iter().all(|v| v.abs() < 1e-12));
+    assert!(
+        sim.values[2].iter().all(|v| v.is_nan()),
+        "a mode the body lacks reads NaN"
+    );
+}
