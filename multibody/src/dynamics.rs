@@ -333,6 +333,33 @@ impl Model {
         }
     }
 
+    /// Forces and moments (N, N·m, global axes, about each point) that the force elements
+    /// apply to the interface points of flexible body `body` in configuration `cfg` with
+    /// velocities `u`: `[Fx, Fy, Fz, Mx, My, Mz]` per interface point, the loads a static
+    /// finite-element check of the body applies.
+    pub fn interface_loads(&self, cfg: &Config, u: &[f64], body: FlexHandle) -> Vec<[f64; 6]> {
+        let n = self.flex[body.0].positions.len();
+        let mut out = vec![[0.0; 6]; n];
+        let mut add = |m: MarkerHandle, f: Vector3<f64>, t: Vector3<f64>| {
+            if let crate::model::Parent::Flexible { body: b, interface } = self.markers[m.0].parent
+                && b == body
+            {
+                for k in 0..3 {
+                    out[interface][k] += f[k];
+                    out[interface][3 + k] += t[k];
+                }
+            }
+        };
+        for e in &self.elements {
+            let (i, j) = e.markers();
+            let (ki, kj) = (self.marker_kin(cfg, u, i), self.marker_kin(cfg, u, j));
+            let ev = e.eval(&ki, &kj);
+            add(j, ev.f, ev.t);
+            add(i, -ev.f, -(ev.t + (kj.r - ki.r).cross(&ev.f)));
+        }
+        out
+    }
+
     /// Kinetic energy of rigid bodies and flexible bodies (J); drums are not included.
     pub fn kinetic_energy(&self, state: &State) -> f64 {
         let u = &state.velocity;

@@ -235,3 +235,55 @@ fn modal_channel_is_the_modal_coordinate() {
         "a mode the body lacks reads NaN"
     );
 }
+
+/// The loads the force elements put on the interface points balance the modal stiffness at
+/// a static equilibrium: `Σ_i Φ_iᵀ F_i = K_q q` (a mass hung from the beam by a spring and
+/// a bushing, under gravity); and the loads carry the weight.
+#[test]
+fn interface_loads_balance_the_modal_equations_at_rest() {
+    let nm = 4;
+    let fb = beam(16, nm, 0.0);
+    let mut model = Model::new();
+    // the beam bends in the Y–Z plane: weight along −Z
+    model.gravity = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY);
+    let body = model
+        .insert_body(
+            RigidBodyBuilder::new(2.0)
+                .principal_inertia(Vector3::new(0.02, 0.03, 0.04))
+                .position(fb.positions[0] + Vector3::new(0.0, -0.2, 0.0))
+                .build(),
+        )
+        .unwrap();
+    let fh = model.insert_flexible(&fb).unwrap();
+    let tip = model.insert_marker(Marker::flexible(fh, 0)).unwrap();
+    let mid = model.insert_marker(Marker::flexible(fh, 1)).unwrap();
+    let top = model
+        .insert_marker(Marker::body(body, Vector3::new(0.0, 0.2, 0.0)))
+        .unwrap();
+    let side = model
+        .insert_marker(Marker::body(body, Vector3::new(0.0, 0.0, 0.0)))
+        .unwrap();
+    model
+        .insert_element(Spring::new(tip, top, 5e3).free_length(0.0))
+        .unwrap();
+    model
+        .insert_element(Bushing::new(mid, side).stiffness(diag6([1e3, 2e3, 3e3, 5.0, 6.0, 7.0])))
+        .unwrap();
+    let eq = static_equilibrium(
+        &model,
+        &model.initial_config(),
+        &EquilibriumOptions::default(),
+    )
+    .unwrap();
+    let q = &eq.state.config.q;
+    assert!(q.iter().any(|v| v.abs() > 1e-6), "the beam deflects");
+    let loads = model.interface_loads(&eq.state.config, &vec![0.0; model.n_dofs()], fh);
+    let mut genf = DVector::zeros(nm);
+    for (i, l) in loads.iter().enumerate() {
+        genf += fb.rows[i].transpose() * DVector::from_row_slice(l);
+    }
+    let kq = &fb.stiffness * DVector::from_row_slice(q);
+    assert!((&genf - &kq).norm() < 1e-8 * kq.norm(), "{genf} vs {kq}");
+    let fz: f64 = loads.iter().map(|l| l[2]).sum();
+    assert!((fz + 2.0 * STANDARD_GRAVITY).abs() < 1e-8, "weight carried: {fz}");
+}

@@ -45,6 +45,20 @@ pub struct TransientResult {
     pub stats: IntegrationStats,
     /// Fixed time step used (s).
     pub step_s: f64,
+    /// Modal coordinates of the flexible cabinet at every sample of the fine grid, when
+    /// asked for (hot spots).
+    pub modal: Option<ModalHistory>,
+}
+
+/// Modal-coordinate histories of the cabinet.
+#[derive(Debug, Clone)]
+pub struct ModalHistory {
+    /// Sample times (s): every time step.
+    pub times: Vec<f64>,
+    /// Drum speed at those times (rpm).
+    pub speed_rpm: Vec<f64>,
+    /// `q[mode][sample]` (total: static plus dynamic).
+    pub q: Vec<Vec<f64>>,
 }
 
 fn arg_abs_max(v: &[f64]) -> (usize, f64) {
@@ -60,19 +74,19 @@ fn integrate(
     sys: &MachineSystem,
     eq: &Equilibrium,
     grid: &[f64],
+    channels: &[multibody::Channel],
     opts: &GeneralizedAlpha,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<(Vec<Vec<f64>>, IntegrationStats)> {
-    let ch = sys.channels();
     let chunks = 50.min(grid.len().saturating_sub(1)).max(1);
     let per = (grid.len() - 1).div_ceil(chunks);
-    let mut values = vec![Vec::with_capacity(grid.len()); ch.channels.len()];
+    let mut values = vec![Vec::with_capacity(grid.len()); channels.len()];
     let mut state = eq.state.clone();
     let mut stats = IntegrationStats::default();
     let mut start = 0;
     while start + 1 < grid.len() {
         let end = (start + per).min(grid.len() - 1);
-        let sim = simulate(&sys.model, &state, &grid[start..=end], &ch.channels, opts)
+        let sim = simulate(&sys.model, &state, &grid[start..=end], channels, opts)
             .map_err(mb(format!("transient (from t = {:.3} s)", grid[start])))?;
         for (c, v) in sim.values.iter().enumerate() {
             let skip = usize::from(start > 0);
@@ -90,13 +104,16 @@ fn integrate(
     Ok((values, stats))
 }
 
-/// The output grid: `0, Δ, 2Δ, …` up to the duration (the profile's end by default).
-pub fn grid(t: &TransientAnalysis, profile_end: f64) -> Vec<f64> {
+/// The sample grid `0, δ, 2δ, …` up to the duration (the profile's end by default), with
+/// `δ = Δ/s` the output step `Δ` divided into `s = ⌈Δ/h⌉` parts no longer than the time
+/// step `h`: objectives and hot spots see every step, the tables every `s`-th sample.
+/// Returns the grid and `s`.
+pub fn grid(t: &TransientAnalysis, profile_end: f64, h: f64) -> (Vec<f64>, usize) {
     let end = t.duration.unwrap_or(profile_end);
-    let n = (end / t.output_step).round().max(1.0) as usize;
-    (0..=n)
-        .map(|i| (i as f64 * t.output_step).min(end))
-        .collect()
+    let sub = ((t.output_step / h) - 1e-9).ceil().max(1.0) as usize;
+    let n = (end / t.output_step).round().max(1.0) as usize * sub;
+    let d = t.output_step / sub as f64;
+    ((0..=n).map(|i| (i as f64 * d).min(end)).collect(), sub)
 }
 
 /// Run the transient of `machine` with the cabinet `cabinet` and the overrides `design`.
@@ -108,14 +125,19 @@ pub fn run(
     cabinet: CabinetModel<'_>,
     t: &TransientAnalysis,
     design: &Design,
+    record_modal: bool,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<TransientResult> {
     let profile = crate::system::speed_profile(machine)?;
     let end = machine.drum.profile.last().map_or(0.0, |p| p.0);
     let sys = build(machine, cabinet, profile.clone(), design)?;
     let eq = equilibrium(&sys)?;
-    let grid = grid(t, end);
     let step = StepControl::from_frequency(t.max_frequency_hz, t.points_per_period);
+    let h = match step {
+        StepControl::Fixed(h) => h,
+        StepControl::Adaptive { initial, .. } => initial,
+    };
+    let (fine, sub) = grid(t, end, h);
     let opts = GeneralizedAlpha {
         step,
         displacement_tol: 1e-9,
@@ -128,13 +150,23 @@ pub fn run(
         .iter()
         .map(|c| sys.model.channel_value(&eq.state.config, &zero, c))
         .collect();
-    let (mut values, stats) = integrate(&sys, &eq, &grid, &opts, progress)?;
+    let mut all = ch.channels.clone();
+    let n_modal = match (record_modal, sys.cabinet, cabinet) {
+        (true, Some(fh), CabinetModel::Flexible(c)) => {
+            let nm = c.body.n_modes();
+            all.extend((0..nm).map(|mode| multibody::Channel::Modal { body: fh, mode }));
+            nm
+        }
+        _ => 0,
+    };
+    let (mut values, stats) = integrate(&sys, &eq, &fine, &all, &opts, progress)?;
+    let q = values.split_off(ch.channels.len());
     for (v, s) in values.iter_mut().zip(&static_values) {
         for x in v.iter_mut() {
             *x -= s;
         }
     }
-    let speed_rpm: Vec<f64> = grid
+    let fine_rpm: Vec<f64> = fine
         .iter()
         .map(|&t| profile.speed(t) / multibody::RPM)
         .collect();
@@ -152,13 +184,15 @@ pub fn run(
     o.ob3_top_force_n = v3;
     o.ob4_bottom_force_n = v4;
     for (k, i) in [i1, i2, i3, i4].into_iter().enumerate() {
-        o.time_s[k] = grid[i];
-        o.speed_rpm[k] = speed_rpm[i];
+        o.time_s[k] = fine[i];
+        o.speed_rpm[k] = fine_rpm[i];
     }
-    let step_s = match step {
-        StepControl::Fixed(h) => h,
-        StepControl::Adaptive { initial, .. } => initial,
-    };
+    let every = |v: &[f64]| v.iter().step_by(sub).copied().collect::<Vec<f64>>();
+    let modal = (n_modal > 0).then(|| ModalHistory {
+        times: fine.clone(),
+        speed_rpm: fine_rpm.clone(),
+        q,
+    });
     Ok(TransientResult {
         channels: ch
             .names
@@ -166,12 +200,13 @@ pub fn run(
             .cloned()
             .zip(ch.units.iter().copied())
             .collect(),
-        times: grid,
-        speed_rpm,
-        values,
+        times: every(&fine),
+        speed_rpm: every(&fine_rpm),
+        values: values.iter().map(|v| every(v)).collect(),
         static_values,
         objectives: o,
         stats,
-        step_s,
+        step_s: h,
+        modal,
     })
 }
