@@ -1,0 +1,853 @@
+//! `machine.toml`: the annotated example parses to the values SI arithmetic gives, every
+//! bad input is refused with its field and line (the bad files are the example with one
+//! line changed, so the expected line is computed from the text), defaults, and spans.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use coupling::machine::*;
+use fem::reduce::{Damping, InterfaceLocation, ModeSelection};
+use multibody::Interpolation;
+
+const EXAMPLE: &str = include_str!("../../examples/drum-washer/machine.toml");
+
+fn example_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/drum-washer/machine.toml")
+}
+
+fn parse(text: &str) -> Result<Machine, MachineError> {
+    Machine::from_toml(text, Path::new("examples/drum-washer/machine.toml"))
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * b.abs().max(1e-300)
+}
+
+/// 1-based line of the `nth` (0-based) line whose trimmed text starts with `prefix`.
+fn line_of(text: &str, prefix: &str, nth: usize) -> usize {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim_start().starts_with(prefix))
+        .nth(nth)
+        .unwrap_or_else(|| panic!("no line {nth} starting with {prefix:?}"))
+        .0
+        + 1
+}
+
+/// The example with the `nth` line starting with `prefix` replaced by `new` (which may be
+/// several lines, or empty to delete it); returns the text and the replaced line's number.
+fn edit(prefix: &str, nth: usize, new: &str) -> (String, usize) {
+    let at = line_of(EXAMPLE, prefix, nth);
+    let mut out: Vec<&str> = EXAMPLE.lines().collect();
+    out[at - 1] = new;
+    (out.join("\n") + "\n", at)
+}
+
+/// The example with `new` inserted after the `nth` line starting with `prefix`; returns
+/// the text and the inserted line's number.
+fn insert_after(prefix: &str, nth: usize, new: &str) -> (String, usize) {
+    let at = line_of(EXAMPLE, prefix, nth);
+    let mut out: Vec<&str> = EXAMPLE.lines().collect();
+    out.insert(at, new);
+    (out.join("\n") + "\n", at + 1)
+}
+
+/// Assert `text` is refused at `line`, for a field containing `field`, with a message
+/// containing every one of `words`.
+#[track_caller]
+fn refused(text: &str, line: usize, field: &str, words: &[&str]) -> MachineError {
+    let e = match parse(text) {
+        Ok(_) => panic!("accepted; expected an error at line {line} on {field}"),
+        Err(e) => e,
+    };
+    let shown = e.to_string();
+    assert_eq!(e.location.map(|l| l.line), Some(line), "{shown}");
+    assert!(
+        field.is_empty() || e.field.as_deref().is_some_and(|f| f.contains(field)),
+        "field {:?} should contain {field:?}: {shown}",
+        e.field
+    );
+    for w in words {
+        assert!(shown.contains(w), "message should contain {w:?}: {shown}");
+    }
+    assert!(
+        shown.starts_with(&format!("examples/drum-washer/machine.toml:{line}:")),
+        "{shown}"
+    );
+    e
+}
+
+mod example {
+    use super::*;
+
+    #[test]
+    fn parses_to_the_values_si_arithmetic_gives() {
+        let m = Machine::load(&example_path()).expect("the example parses");
+        assert_eq!(m.name, "drum-washer");
+        assert!(close(m.gravity, 9.80665));
+        // 7.5 N/mm = 7.5 N / 1e-3 m; 0.15 N/(mm/s) = 0.15 N / (1e-3 m/s)
+        assert_eq!(m.springs.len(), 2);
+        for s in &m.springs {
+            assert!(close(s.stiffness, 7.5 / 1e-3));
+            assert_eq!(s.length, SpringLengthSpec::Preload(200.0));
+        }
+        assert_eq!(m.springs[0].from, Endpoint::Tub("hook_left".into()));
+        assert_eq!(m.springs[0].to, Endpoint::Cabinet("spring_top_left".into()));
+        assert_eq!(m.dampers.len(), 2);
+        for d in &m.dampers {
+            match d.law {
+                DamperLaw::Viscous { damping } => assert!(close(damping, 0.15 / 1e-3)),
+                other => panic!("{other:?}"),
+            }
+        }
+        // 1200 rpm = 1200 rev/min * 2 pi rad/rev / 60 s/min
+        assert!(close(m.max_speed(), 1200.0 * 2.0 * PI / 60.0));
+        assert!((m.max_speed() - 125.66).abs() < 0.01);
+        let p = &m.drum.profile;
+        assert_eq!(p.len(), 11);
+        assert!(p.windows(2).all(|w| w[1].0 > w[0].0));
+        assert!(close(p[3].1, 93.0 * 2.0 * PI / 60.0));
+        assert_eq!(m.drum.interpolation, Interpolation::MonotoneCubic);
+        assert_eq!(m.drum.unbalance.len(), 1);
+        let u = m.drum.unbalance[0];
+        assert!(close(u.mass, 0.3) && close(u.radius, 235.0 * 1e-3));
+        assert_eq!((u.axial, u.phase), (0.0, 0.0));
+        assert!(close(m.suspended_mass(), 35.0 + 6.0 + 0.3));
+        assert!(close(m.tub.inertia[(0, 0)], 1.1) && m.tub.inertia[(0, 1)] == 0.0);
+        assert_eq!(m.tub.markers.len(), 5);
+        assert_eq!(m.tub.markers[0].name, "hook_left", "file order");
+        assert!(close(m.drum.axial_inertia, 0.32));
+
+        let CabinetSource::Mesh(c) = &m.cabinet.source else {
+            panic!("mesh cabinet")
+        };
+        assert!(
+            c.mesh.exists(),
+            "{} resolved against the file's folder",
+            c.mesh.display()
+        );
+        assert!(c.mesh.ends_with("meshes/cabinet_10k.msh"));
+        assert!(close(c.material.youngs_modulus, 206.0 * 1e9));
+        assert!(close(c.material.density, 7800.0));
+        assert!(close(c.default_thickness, 0.7e-3));
+        let names: Vec<&str> = c.sections.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "front",
+                "door_ring",
+                "base_frame",
+                "base_cross",
+                "top_frame",
+                "rear_flange",
+                "beads"
+            ],
+            "file order, without `default`"
+        );
+        assert!(close(c.sections[2].1, 1.5e-3));
+        assert_eq!(c.ground.len(), 1);
+        assert_eq!(c.ground[0].group, "feet");
+        assert_eq!(c.modes, ModeSelection::Count(20));
+        assert_eq!(c.damping, Damping::Adams);
+        assert!(!c.lumped_mass && c.stress_modes && !m.cabinet.rigid);
+
+        let i = &m.cabinet.interface;
+        assert_eq!(i.len(), 5);
+        assert_eq!(
+            i[0].location,
+            Some(InterfaceLocation::Node {
+                group: "spring_top_left".into()
+            })
+        );
+        let pm = i[0].mass.as_ref().expect("Mass21");
+        assert!(close(pm.mass, 1e-6) && close(pm.inertia[(2, 2)], 1e-6));
+        assert_eq!(
+            i[4].location,
+            Some(InterfaceLocation::Spider {
+                position: [0.27, 0.48, 0.0],
+                radius: 0.17
+            })
+        );
+        assert!(i[4].mass.is_none());
+
+        assert_eq!(m.bushings.len(), 1);
+        let b = &m.bushings[0];
+        assert_eq!(b.stiffness, [3000.0, 1500.0, 1500.0, 20.0, 20.0, 20.0]);
+        assert_eq!(b.damping, [20.0, 20.0, 20.0, 0.2, 0.2, 0.2]);
+
+        let a = &m.analyses;
+        assert_eq!(a.modes.unwrap().max_frequency_hz, 200.0);
+        let f = a.frf.as_ref().unwrap();
+        assert_eq!((f.band_hz, f.points), ((0.01, 20.0), 2000));
+        assert_eq!(f.sweeps.len(), 2);
+        assert_eq!(f.sweeps[0].parameter, SweepParameter::SpringStiffness);
+        assert!(close(f.sweeps[0].values[0], 5.0 / 1e-3));
+        assert!(close(f.sweeps[1].values[2], 0.25 / 1e-3));
+        let t = a.transient.as_ref().unwrap();
+        assert_eq!(t.duration, None);
+        assert!(close(t.output_step, 0.01));
+        assert!(a.rigid_comparison && a.shapes_vtk);
+    }
+
+    #[test]
+    fn the_report_gives_counts_mass_and_top_speed() {
+        let m = parse(EXAMPLE).unwrap();
+        let r = m.check_report();
+        for w in [
+            "drum-washer",
+            "2 spring(s), 2 damper(s), 1 bushing(s)",
+            "suspended mass: 41.300 kg",
+            "max 1200 rpm",
+            "interface points: 5",
+            "transient (100 s)",
+        ] {
+            assert!(r.contains(w), "{w:?} in\n{r}");
+        }
+    }
+
+    #[test]
+    fn a_missing_file_is_an_error_naming_it() {
+        let e = Machine::load(Path::new("/nonexistent/machine.toml")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("/nonexistent/machine.toml: cannot read"),
+            "{e}"
+        );
+    }
+}
+
+mod spans {
+    use super::*;
+
+    #[test]
+    fn every_nested_key_has_its_line() {
+        let m = parse(EXAMPLE).unwrap();
+        let at = |f: &str| m.locate(f).unwrap_or_else(|| panic!("{f}")).line;
+        assert_eq!(
+            at("cabinet.sections.front"),
+            line_of(EXAMPLE, "front = ", 0)
+        );
+        assert_eq!(
+            at("cabinet.sections.beads"),
+            line_of(EXAMPLE, "beads = ", 0)
+        );
+        assert_eq!(at("cabinet.mesh"), line_of(EXAMPLE, "mesh = ", 0));
+        assert_eq!(at("cabinet.ground[0]"), line_of(EXAMPLE, "ground = ", 0));
+        assert_eq!(
+            at("cabinet.interface[4]"),
+            line_of(EXAMPLE, "[[cabinet.interface]]", 4)
+        );
+        assert_eq!(
+            at("cabinet.interface[4].position"),
+            line_of(EXAMPLE, "position = ", 0)
+        );
+        assert_eq!(
+            at("cabinet.interface[1].group"),
+            line_of(EXAMPLE, "group = ", 1)
+        );
+        assert_eq!(at("tub.markers.front"), line_of(EXAMPLE, "front = [", 0));
+        assert_eq!(at("spring[1]"), line_of(EXAMPLE, "[[spring]]", 1));
+        assert_eq!(
+            at("spring[1].stiffness"),
+            line_of(EXAMPLE, "stiffness = \"7.5", 1)
+        );
+        assert_eq!(
+            at("damper[0].damping"),
+            line_of(EXAMPLE, "damping = \"0.15", 0)
+        );
+        assert_eq!(at("drum.speed_profile[3]"), line_of(EXAMPLE, "[18, ", 0));
+        assert_eq!(at("drum.speed_profile[3][1]"), line_of(EXAMPLE, "[18, ", 0));
+        assert_eq!(
+            at("drum.unbalance[0].radius"),
+            line_of(EXAMPLE, "radius = \"235", 0)
+        );
+        assert_eq!(
+            at("bushing[0].stiffness[3]"),
+            line_of(EXAMPLE, "stiffness = [3000", 0)
+        );
+        assert_eq!(
+            at("analyses.frf.sweep[1].values"),
+            line_of(EXAMPLE, "values = [\"0.05", 0)
+        );
+        assert_eq!(
+            at("analyses.transient.output_step"),
+            line_of(EXAMPLE, "output_step", 0)
+        );
+        // a field the file does not have falls back to its parent
+        assert_eq!(
+            at("cabinet.sections.no_such_group"),
+            line_of(EXAMPLE, "[cabinet.sections]", 0)
+        );
+        // columns count characters, 1-based: `front` is indented by nothing
+        assert_eq!(m.locate("cabinet.sections.front").unwrap().column, 1);
+        assert_eq!(
+            m.locate("drum.speed_profile[3]").unwrap().column,
+            EXAMPLE
+                .lines()
+                .nth(line_of(EXAMPLE, "[18, ", 0) - 1)
+                .unwrap()
+                .find('[')
+                .unwrap()
+                + 1
+        );
+    }
+}
+
+mod refused {
+    use super::*;
+
+    #[test]
+    fn toml_syntax_errors() {
+        let (t, l) = edit("mass = \"35 kg\"", 0, "mass = \"35 kg");
+        refused(&t, l, "", &["TOML syntax error"]);
+        // a duplicate key is reported at its second occurrence
+        let (t, _) = insert_after("name = \"gasket\"", 0, "radius = 0.1");
+        let second = line_of(&t, "radius = \"0.17 m\"", 0);
+        refused(&t, second, "", &["TOML syntax error", "duplicate key"]);
+        let (t, l) = edit("[tub.markers]", 0, "[tub.markers");
+        refused(&t, l, "", &["TOML syntax error"]);
+    }
+
+    #[test]
+    fn unknown_keys_anywhere_with_the_allowed_ones_and_the_closest() {
+        let (t, l) = insert_after("gravity = ", 0, "colour = \"white\"");
+        refused(
+            &t,
+            l,
+            "colour",
+            &["unknown key `colour`", "cabinet", "analyses"],
+        );
+        let (t, l) = edit("stiffness = \"7.5 N/mm\"", 1, "stifness = \"7.5 N/mm\"");
+        refused(
+            &t,
+            l,
+            "spring[1].stifness",
+            &["Did you mean `stiffness`?", "preload"],
+        );
+        let (t, l) = edit("youngs_modulus", 0, "youngs_modulu = \"206 GPa\"");
+        refused(
+            &t,
+            l,
+            "cabinet.material.youngs_modulu",
+            &["`youngs_modulus`"],
+        );
+        let (t, l) = edit("ground = [", 0, "fix = [\"feet\"]");
+        refused(&t, l, "cabinet.fix", &["Did you mean `ground`?"]);
+        let (t, l) = insert_after("parameter = \"damper.damping\"", 0, "step = 2");
+        refused(&t, l, "analyses.frf.sweep[1].step", &["parameter, values"]);
+        let (t, l) = insert_after("[analyses.transient]", 0, "enable = false");
+        refused(
+            &t,
+            l,
+            "analyses.transient.enable",
+            &["Did you mean `enabled`?"],
+        );
+        let (t, l) = insert_after("[[drum.unbalance]]", 0, "massa = 1");
+        refused(&t, l, "drum.unbalance[0].massa", &["Did you mean `mass`?"]);
+    }
+
+    #[test]
+    fn wrong_types_and_missing_keys() {
+        let (t, l) = edit("points = 2000", 0, "points = \"many\"");
+        refused(&t, l, "analyses.frf.points", &["wrong type"]);
+        let (t, l) = edit("rigid = false", 0, "rigid = 1");
+        refused(&t, l, "cabinet.rigid", &["wrong type"]);
+        let (t, l) = edit("stiffness = [3000", 0, "stiffness = true");
+        refused(&t, l, "bushing[0].stiffness", &["wrong type"]);
+        let (t, l) = edit("from = \"tub.hook_left\"", 0, "from = 3");
+        refused(&t, l, "spring[0].from", &["tub.MARKER"]);
+        // missing: reported at the table's header, naming the key
+        let (t, _) = edit("stiffness = \"7.5 N/mm\"", 0, "");
+        let header = line_of(&t, "[[spring]]", 0);
+        refused(
+            &t,
+            header,
+            "spring[0].stiffness",
+            &["required key `stiffness`"],
+        );
+        let (t, _) = edit("mass = \"35 kg\"", 0, "");
+        refused(
+            &t,
+            line_of(&t, "[tub]", 0),
+            "tub.mass",
+            &["required key `mass`"],
+        );
+    }
+
+    #[test]
+    fn wrong_or_unknown_units() {
+        let (t, l) = edit("stiffness = \"7.5 N/mm\"", 0, "stiffness = \"7.5 mm\"");
+        refused(
+            &t,
+            l,
+            "spring[0].stiffness",
+            &["stiffness is expected", "N/mm"],
+        );
+        let (t, l) = edit(
+            "damping = \"0.15 N/(mm/s)\"",
+            1,
+            "damping = \"0.15 N/furlong\"",
+        );
+        refused(&t, l, "damper[1].damping", &["unknown unit 'furlong'"]);
+        let (t, l) = edit("[90, ", 0, "    [90, \"1200 N\"],");
+        refused(&t, l, "drum.speed_profile[9][1]", &["rotational speed"]);
+        let (t, l) = edit("gravity = ", 0, "gravity = \"9.81 m/s\"");
+        refused(&t, l, "gravity", &["acceleration", "m/s^2"]);
+        let (t, l) = edit(
+            "stiffness = [3000",
+            0,
+            "stiffness = [3000, 1500, 1500, \"20 N/m\", 20, 20]",
+        );
+        refused(&t, l, "bushing[0].stiffness[3]", &["rotational stiffness"]);
+    }
+
+    #[test]
+    fn out_of_range_values() {
+        let (t, l) = edit("stiffness = \"7.5 N/mm\"", 0, "stiffness = \"-7.5 N/mm\"");
+        refused(&t, l, "spring[0].stiffness", &["must be > 0"]);
+        let (t, l) = edit("damping = \"0.15 N/(mm/s)\"", 0, "damping = 0");
+        refused(&t, l, "damper[0].damping", &["must be > 0"]);
+        let (t, l) = edit("mass = \"35 kg\"", 0, "mass = 0");
+        refused(&t, l, "tub.mass", &["must be > 0"]);
+        let (t, l) = edit("mass = \"6 kg\"", 0, "mass = nan");
+        refused(&t, l, "drum.mass", &["finite"]);
+        let (t, l) = edit("radius = \"235 mm\"", 0, "radius = \"-235 mm\"");
+        refused(&t, l, "drum.unbalance[0].radius", &["must be > 0"]);
+        let (t, l) = edit("inertia = [1.1, 0.9, 0.9]", 0, "inertia = [1.1, -0.9, 0.9]");
+        refused(&t, l, "tub.inertia", &["positive definite"]);
+        let (t, l) = edit(
+            "inertia = [1.1, 0.9, 0.9]",
+            0,
+            "inertia = [1.0, 1.0, 1.0, 2.0, 0, 0]",
+        );
+        refused(&t, l, "tub.inertia", &["positive definite"]);
+        let (t, l) = edit("radius = \"0.17 m\"", 0, "radius = \"0 mm\"");
+        refused(&t, l, "cabinet.interface[4].radius", &["must be > 0"]);
+        let (t, l) = edit("axial_inertia", 0, "axial_inertia = inf");
+        refused(&t, l, "drum.axial_inertia", &["finite"]);
+        let (t, l) = edit("poisson_ratio", 0, "poisson_ratio = 0.5");
+        refused(&t, l, "cabinet.material.poisson_ratio", &["(-1, 0.5)"]);
+        let (t, l) = edit("stiffness = [3000", 0, "stiffness = [0, 0, 0, 0, 0, 0]");
+        refused(&t, l, "bushing[0].stiffness", &["at least one"]);
+        let (t, l) = edit("damping = [20", 0, "damping = [20, 20, -20, 0.2, 0.2, 0.2]");
+        refused(&t, l, "bushing[0].damping[2]", &[">= 0"]);
+    }
+
+    #[test]
+    fn speed_profiles_that_go_back_in_time_or_backwards() {
+        let (t, l) = edit("[18, ", 0, "    [12, \"93 rpm\"],");
+        refused(
+            &t,
+            l,
+            "drum.speed_profile[3]",
+            &["goes back in time", "t = 12 s", "t = 15 s"],
+        );
+        let (t, l) = edit("[15, ", 0, "    [3, \"50 rpm\"],");
+        refused(&t, l, "drum.speed_profile[2]", &["goes back in time"]);
+        let (t, l) = edit("[45, ", 0, "    [45, \"-400 rpm\"],");
+        refused(&t, l, "drum.speed_profile[5]", &["negative drum speed"]);
+        let (t, l) = edit("[45, ", 0, "    [45],");
+        refused(&t, l, "drum.speed_profile[5]", &["[time, speed]"]);
+        let start = EXAMPLE.find("speed_profile = [").unwrap();
+        let end = start + EXAMPLE[start..].find("\n]\n").unwrap() + 2;
+        let t = format!(
+            "{}speed_profile = [[0, 0]]{}",
+            &EXAMPLE[..start],
+            &EXAMPLE[end..]
+        );
+        let l = line_of(&t, "speed_profile = ", 0);
+        refused(&t, l, "drum.speed_profile", &["at least 2 points"]);
+        let t = format!(
+            "{}speed_profile = {{ time = [0, 10, 5], speed = [0, \"1200 rpm\", \"1200 rpm\"] }}{}",
+            &EXAMPLE[..start],
+            &EXAMPLE[end..]
+        );
+        refused(&t, l, "drum.speed_profile.time[2]", &["goes back in time"]);
+        let t = format!(
+            "{}speed_profile = {{ time = [0, 10], speeds = [0, 1] }}{}",
+            &EXAMPLE[..start],
+            &EXAMPLE[end..]
+        );
+        refused(&t, l, "drum.speed_profile", &["speeds"]);
+    }
+
+    #[test]
+    fn endpoints_that_do_not_parse_or_do_not_exist() {
+        let (t, l) = edit("from = \"tub.hook_left\"", 0, "from = \"tub.hook_lft\"");
+        refused(
+            &t,
+            l,
+            "spring[0].from",
+            &[
+                "no tub marker named 'hook_lft'",
+                "Did you mean \"tub.hook_left\"?",
+            ],
+        );
+        let (t, l) = edit(
+            "to = \"cabinet.damper_bottom_right\"",
+            0,
+            "to = \"cabinet.damper_bottom\"",
+        );
+        refused(
+            &t,
+            l,
+            "damper[1].to",
+            &["no cabinet interface point", "damper_bottom_left"],
+        );
+        let (t, l) = edit("to = \"cabinet.gasket\"", 0, "to = \"drum.front\"");
+        refused(
+            &t,
+            l,
+            "bushing[0].to",
+            &["cannot read the endpoint", "\"ground\""],
+        );
+        let (t, l) = edit("to = \"cabinet.spring_top_left\"", 0, "to = \"ground\"");
+        refused(
+            &t,
+            l,
+            "spring[0].to",
+            &["needs a position", "at = [x, y, z]"],
+        );
+        let (t, l) = edit(
+            "to = \"cabinet.spring_top_left\"",
+            0,
+            "to = [0.0, \"810 mm\"]",
+        );
+        refused(&t, l, "spring[0].to", &["3 components"]);
+        let (t, l) = insert_after(
+            "to = \"cabinet.spring_top_left\"",
+            0,
+            "at = [0, 0.81, -0.3]",
+        );
+        refused(
+            &t,
+            l,
+            "spring[0].at",
+            &["neither from nor to is \"ground\""],
+        );
+        let (t, l) = edit(
+            "to = \"cabinet.spring_top_left\"",
+            0,
+            "to = \"tub.hook_left\"",
+        );
+        refused(&t, l, "spring[0].to", &["same point"]);
+    }
+
+    #[test]
+    fn duplicate_names() {
+        let (t, l) = edit("name = \"spring_right\"", 0, "name = \"spring_left\"");
+        refused(&t, l, "spring[1].name", &["duplicate", "spring_left"]);
+        let (t, l) = edit("name = \"gasket\"", 1, "name = \"damper_left\"");
+        refused(&t, l, "bushing[0].name", &["duplicate"]);
+        let (t, l) = edit(
+            "name = \"spring_top_right\"",
+            0,
+            "name = \"spring_top_left\"",
+        );
+        refused(
+            &t,
+            l,
+            "cabinet.interface[1].name",
+            &["duplicate interface point"],
+        );
+    }
+
+    #[test]
+    fn interface_points_need_exactly_one_location() {
+        let (t, l) = insert_after(
+            "group = \"spring_top_right\"",
+            0,
+            "position = [0, 0.81, 0.3]",
+        );
+        refused(
+            &t,
+            l,
+            "cabinet.interface[1].position",
+            &["both group and position"],
+        );
+        let (t, _) = edit("group = \"spring_top_right\"", 0, "");
+        let header = line_of(&t, "[[cabinet.interface]]", 1);
+        refused(
+            &t,
+            header,
+            "cabinet.interface[1]",
+            &["needs group", "position"],
+        );
+        let (t, l) = insert_after("group = \"spring_top_right\"", 0, "radius = 0.05");
+        refused(
+            &t,
+            l,
+            "cabinet.interface[1].radius",
+            &["only used with position"],
+        );
+        let (t, l) = edit("inertia = \"1e-6 kg m^2\"", 0, "inertia = [1e-6, 1e-6]");
+        refused(&t, l, "cabinet.interface[0].inertia", &["[Ixx, Iyy, Izz]"]);
+    }
+
+    #[test]
+    fn exclusive_choices() {
+        let (t, l) = insert_after("mesh = ", 0, "reduced_body = \"cabinet.dvb\"");
+        refused(&t, l, "cabinet.reduced_body", &["not both"]);
+        let (t, _) = edit("mesh = ", 0, "");
+        refused(
+            &t,
+            line_of(&t, "[cabinet]", 0),
+            "cabinet",
+            &["mesh =", "reduced_body ="],
+        );
+        let (t, l) = edit("mesh = ", 0, "reduced_body = \"cabinet.dvb\"");
+        let e = refused(
+            &t,
+            line_of(&t, "ground = ", 0),
+            "cabinet.ground",
+            &["only used with cabinet.mesh"],
+        );
+        assert_ne!(e.location.unwrap().line, l);
+        let (t, l) = insert_after("modes = 20", 0, "cutoff = \"300 Hz\"");
+        refused(&t, l, "cabinet.cutoff", &["not both"]);
+        let (t, l) = insert_after("preload = \"200 N\"", 1, "free_length = \"120 mm\"");
+        refused(&t, l, "spring[1].free_length", &["not both"]);
+        let (t, l) = edit(
+            "preload = \"200 N\"",
+            0,
+            "free_length = \"12 cm\"\npreload = \"200 N\"",
+        );
+        refused(&t, l + 1, "spring[0].preload", &["not both"]);
+        let (t, l) = insert_after("damping = \"0.15 N/(mm/s)\"", 1, "friction = \"40 N\"");
+        refused(
+            &t,
+            l,
+            "damper[1].friction",
+            &["only used with type = \"friction\""],
+        );
+        let (t, l) = edit("type = \"viscous\"", 0, "type = \"hydraulic\"");
+        refused(&t, l, "damper[0].type", &["unknown damper type"]);
+        let (t, l) = edit("interpolation = ", 0, "interpolation = \"cubik\"");
+        refused(&t, l, "drum.interpolation", &["Did you mean \"cubic\"?"]);
+        let (t, l) = edit("modes = 20", 0, "modes = 0");
+        refused(&t, l, "cabinet.modes", &["at least 1"]);
+        let (t, l) = edit("damping = \"adams\"", 0, "damping = \"lots\"");
+        refused(&t, l, "cabinet.damping", &["\"adams\""]);
+    }
+
+    #[test]
+    fn analyses_settings() {
+        let (t, l) = edit(
+            "parameter = \"spring.stiffness\"",
+            0,
+            "parameter = \"spring.stifness\"",
+        );
+        refused(
+            &t,
+            l,
+            "analyses.frf.sweep[0].parameter",
+            &["Did you mean \"spring.stiffness\"?"],
+        );
+        let (t, l) = edit("values = [\"5 N/mm\"", 0, "values = []");
+        refused(&t, l, "analyses.frf.sweep[0].values", &["no values"]);
+        let (t, l) = edit(
+            "values = [\"5 N/mm\"",
+            0,
+            "values = [\"5 N/mm\", \"0.1 N/(mm/s)\"]",
+        );
+        refused(
+            &t,
+            l,
+            "analyses.frf.sweep[0].values[1]",
+            &["stiffness is expected"],
+        );
+        let (t, l) = edit("band = ", 0, "band = [\"20 Hz\", \"0.01 Hz\"]");
+        refused(&t, l, "analyses.frf.band", &["0 < f_min < f_max"]);
+        let (t, l) = edit("band = ", 0, "band = [0, 20]");
+        refused(&t, l, "analyses.frf.band", &["0 < f_min < f_max"]);
+        let (t, l) = edit("points = 2000", 0, "points = 1");
+        refused(&t, l, "analyses.frf.points", &["at least 2"]);
+        let (t, l) = edit("output_step", 0, "output_step = \"-1 ms\"");
+        refused(&t, l, "analyses.transient.output_step", &["must be > 0"]);
+    }
+}
+
+mod defaults {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+[cabinet]
+mesh = "cab.msh"
+
+[[cabinet.interface]]
+name = "top"
+position = [0, 0.8, 0]
+
+[tub]
+mass = 30
+centre_of_mass = [0, 0.5, 0]
+inertia = [1, 1, 1, 0.1, 0, 0]
+markers = { hook = [0, 0.7, 0] }
+
+[drum]
+centre = [0, 0.5, 0]
+mass = 5
+axial_inertia = 0.3
+transverse_inertia = 0.2
+speed_profile = { time = [0, "1 min"], speed = [0, "1200 rpm"] }
+
+[[spring]]
+from = "tub.hook"
+to = "cabinet.top"
+stiffness = 7500
+
+[[spring]]
+from = "tub.hook"
+to = "ground"
+at = [0, 1.0, 0]
+stiffness = "1 kN/m"
+
+[[damper]]
+from = "tub.hook"
+to = [0, 0, 0]
+type = "friction"
+friction = "40 N"
+
+[[bushing]]
+from = "tub.hook"
+to = "cabinet.top"
+stiffness = ["1 N/mm", 0, 0, "20 N m/rad", "0.1 N m/deg", "5 N m"]
+damping = [0, 0, 0, "0.2 N m s/rad", 0, 0]
+"#;
+
+    #[test]
+    fn everything_left_out_takes_its_documented_default() {
+        let m = Machine::from_toml(MINIMAL, Path::new("/data/washers/w1.toml")).unwrap();
+        assert_eq!(m.name, "w1");
+        assert_eq!(m.gravity, 9.80665);
+        let CabinetSource::Mesh(c) = &m.cabinet.source else {
+            panic!()
+        };
+        assert_eq!(c.mesh, Path::new("/data/washers/cab.msh"));
+        assert_eq!(c.material, fem::element::Material::steel_reference());
+        assert_eq!(c.default_thickness, 0.7e-3);
+        assert!(c.sections.is_empty() && c.point_masses.is_empty());
+        assert_eq!(c.ground, vec![fem::constraint::Fix::parse("feet").unwrap()]);
+        assert_eq!(c.modes, ModeSelection::Count(20));
+        assert_eq!(c.damping, Damping::Adams);
+        assert!(!c.lumped_mass && c.stress_modes && !m.cabinet.rigid);
+        assert_eq!(
+            m.cabinet.interface[0].location,
+            Some(InterfaceLocation::Spider {
+                position: [0.0, 0.8, 0.0],
+                radius: 0.03
+            })
+        );
+        assert!(m.cabinet.interface[0].mass.is_none());
+        assert_eq!(m.tub.inertia[(0, 1)], 0.1);
+        assert_eq!(m.tub.inertia[(1, 0)], 0.1);
+        assert_eq!(m.drum.axis, nalgebra::Vector3::x());
+        assert_eq!(m.drum.interpolation, Interpolation::MonotoneCubic);
+        assert_eq!(m.drum.profile[1].0, 60.0);
+        assert_eq!(
+            m.drum.unbalance,
+            vec![UnbalanceSpec {
+                mass: 0.3,
+                radius: 0.235,
+                axial: 0.0,
+                phase: 0.0
+            }]
+        );
+        let names: Vec<&str> = m.springs.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["spring_1", "spring_2"]);
+        assert_eq!(m.springs[0].length, SpringLengthSpec::Preload(0.0));
+        assert_eq!(
+            m.springs[1].to,
+            Endpoint::Ground(nalgebra::Vector3::new(0.0, 1.0, 0.0))
+        );
+        assert_eq!(m.springs[1].stiffness, 1000.0);
+        assert_eq!(m.dampers[0].name, "damper_1");
+        assert_eq!(
+            m.dampers[0].to,
+            Endpoint::Ground(nalgebra::Vector3::zeros())
+        );
+        assert_eq!(
+            m.dampers[0].law,
+            DamperLaw::Friction {
+                friction: 40.0,
+                velocity_scale: 2e-3,
+                damping: 0.0
+            }
+        );
+        let b = &m.bushings[0];
+        assert_eq!(b.name, "bushing_1");
+        assert!(close(b.stiffness[0], 1e3));
+        assert!(close(b.stiffness[3], 20.0));
+        assert!(
+            close(b.stiffness[4], 0.1 * 180.0 / PI),
+            "N m/deg -> N m/rad"
+        );
+        assert!(close(b.stiffness[5], 5.0), "N m taken per radian");
+        assert!(close(b.damping[3], 0.2));
+        let a = &m.analyses;
+        assert_eq!(
+            a.modes,
+            Some(ModesAnalysis {
+                max_frequency_hz: 200.0
+            })
+        );
+        let f = a.frf.as_ref().unwrap();
+        assert_eq!(
+            (f.band_hz, f.points, f.spin_gyroscopics),
+            ((0.01, 20.0), 2000, true)
+        );
+        assert_eq!(
+            f.sweeps,
+            vec![
+                Sweep {
+                    parameter: SweepParameter::SpringStiffness,
+                    values: vec![5e3, 7.5e3, 10e3]
+                },
+                Sweep {
+                    parameter: SweepParameter::DamperDamping,
+                    values: vec![50.0, 150.0, 250.0]
+                }
+            ]
+        );
+        assert_eq!(
+            a.transient,
+            Some(TransientAnalysis {
+                duration: None,
+                output_step: 0.01,
+                points_per_period: 25.0,
+                max_frequency_hz: 20.0
+            })
+        );
+        assert!(a.rigid_comparison && a.shapes_vtk);
+    }
+
+    #[test]
+    fn switches_and_empty_lists() {
+        let text = MINIMAL.replace(
+            "transverse_inertia = 0.2",
+            "transverse_inertia = 0.2\nunbalance = []",
+        ) + "\n[analyses]\nshapes = false\nrigid_comparison = false\n[analyses.modes]\nenabled = false\n[analyses.frf]\nsweep = []\n[analyses.transient]\nenabled = false\n";
+        let m = Machine::from_toml(&text, Path::new("m.toml")).unwrap();
+        assert!(m.drum.unbalance.is_empty());
+        assert!(m.analyses.modes.is_none() && m.analyses.transient.is_none());
+        assert!(m.analyses.frf.as_ref().unwrap().sweeps.is_empty());
+        assert!(!m.analyses.shapes_vtk && !m.analyses.rigid_comparison);
+    }
+
+    #[test]
+    fn a_reduced_body_may_leave_interface_locations_to_the_file() {
+        let text = MINIMAL
+            .replace("mesh = \"cab.msh\"", "reduced_body = \"cab.dvb\"")
+            .replace("position = [0, 0.8, 0]\n", "");
+        let m = Machine::from_toml(&text, Path::new("dir/m.toml")).unwrap();
+        match &m.cabinet.source {
+            CabinetSource::Reduced { path } => assert_eq!(path, Path::new("dir/cab.dvb")),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(m.cabinet.interface[0].location, None);
+        // the same file with a mesh needs the location
+        let text = text.replace("reduced_body = \"cab.dvb\"", "mesh = \"cab.msh\"");
+        let e = Machine::from_toml(&text, Path::new("m.toml")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("cabinet.interface[0]"));
+    }
+}
