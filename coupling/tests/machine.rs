@@ -468,7 +468,12 @@ mod refused {
             &EXAMPLE[..start],
             &EXAMPLE[end..]
         );
-        refused(&t, l, "drum.speed_profile", &["speeds"]);
+        refused(
+            &t,
+            l,
+            "drum.speed_profile.speeds",
+            &["Did you mean `speed`?"],
+        );
     }
 
     #[test]

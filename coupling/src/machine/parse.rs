@@ -183,15 +183,29 @@ fn serde_error(
     let msg = e.message().trim();
     let span = e.span();
     let entry = span.as_ref().and_then(|s| entry_at(entries, s.start));
-    let location = span.as_ref().map(|s| lines.location(s.start));
+    let mut location = span.as_ref().map(|s| lines.location(s.start));
     let mut field = entry.map(|e| e.path.clone());
     let message = if let Some(rest) = msg.strip_prefix("unknown field ") {
         let names = backticked(rest);
         let (bad, allowed) = names.split_first().map_or(("", &[][..]), |(b, a)| (*b, a));
-        let table = field
-            .as_deref()
-            .and_then(|f| f.rfind('.').map(|i| &f[..i]))
-            .unwrap_or("the top level");
+        // the span is the unknown key's, or (inline tables read by our own visitors) the
+        // table's: then the key is one level down
+        let found = field.clone().unwrap_or_default();
+        let child = join(&found, bad);
+        let table = if let Some(e) = entries.iter().find(|e| e.path == child) {
+            location = Some(lines.location(e.key.start));
+            field = Some(child);
+            found
+        } else {
+            found
+                .rfind('.')
+                .map_or(String::new(), |i| found[..i].to_string())
+        };
+        let table = if table.is_empty() {
+            "the top level".to_string()
+        } else {
+            table
+        };
         let mut m = format!(
             "unknown key `{bad}` in {table}; the keys allowed here are: {}",
             allowed.join(", ")
@@ -214,8 +228,14 @@ fn serde_error(
         };
         field = Some(join(&table, &name));
         m
-    } else if msg.starts_with("invalid type") || msg.starts_with("invalid value") {
-        format!("wrong type: {msg}")
+    } else if let Some(rest) = msg
+        .strip_prefix("invalid type: ")
+        .or_else(|| msg.strip_prefix("invalid value: "))
+    {
+        let rest = rest
+            .replace("expected usize", "expected a whole number >= 0")
+            .replace("expected f64", "expected a number");
+        format!("wrong type: got {rest}")
     } else {
         msg.to_string()
     };

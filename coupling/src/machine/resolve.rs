@@ -128,8 +128,10 @@ impl Cx<'_> {
                             return Err(self.err(
                                 field,
                                 format!(
-                                    "unknown unit '{unit}' in '{s}'; for a {} use one of: {}",
-                                    d.what, d.examples
+                                    "unknown unit '{unit}' in '{s}'; for {} {} use one of: {}",
+                                    article(d.what),
+                                    d.what,
+                                    d.examples
                                 ),
                             ));
                         }
@@ -146,8 +148,10 @@ impl Cx<'_> {
                             return Err(self.err(
                                 field,
                                 format!(
-                                    "'{s}' is not a {}; use units such as {}",
-                                    d.what, d.examples
+                                    "'{s}' is not {} {}; use units such as {}",
+                                    article(d.what),
+                                    d.what,
+                                    d.examples
                                 ),
                             ));
                         }
@@ -1268,6 +1272,15 @@ fn join(prefix: &str, key: &str) -> String {
         key.to_string()
     } else {
         format!("{prefix}.{key}")
+    }
+}
+
+/// "a" or "an" before `word`.
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
     }
 }
 

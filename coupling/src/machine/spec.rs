@@ -19,7 +19,8 @@ pub struct Machine {
     pub path: PathBuf,
     /// `name`: a label for reports (default: the file stem).
     pub name: String,
-    /// `gravity`: acceleration of gravity along −Y (m/s², default 9.80665).
+    /// `gravity`: acceleration of gravity along −Y (m/s², e.g. `"9.81 m/s^2"`, default
+    /// 9.80665).
     pub gravity: f64,
     /// `[cabinet]`.
     pub cabinet: Cabinet,
@@ -80,11 +81,12 @@ pub struct MeshCabinet {
     pub mesh: PathBuf,
     /// `[cabinet.material]` (default: the reference study's steel).
     pub material: Material,
-    /// `cabinet.sections.default` (m).
+    /// `cabinet.sections.default` (m; default 0.7 mm, as `fem modal` without a sidecar).
     pub default_thickness: f64,
     /// `[cabinet.sections]`: thickness (m) per physical group, in file order.
     pub sections: Vec<(String, f64)>,
-    /// `[[cabinet.point_mass]]`: Mass21 points on every node of a group.
+    /// `[[cabinet.point_mass]]`: Mass21 points on every node of a group (`group`, `mass` > 0,
+    /// optional `inertia`: one value for each axis, `[Ixx, Iyy, Izz]` or six components).
     pub point_masses: Vec<(String, PointMass)>,
     /// `cabinet.ground`: supports during the reduction (default `["feet"]`).
     pub ground: Vec<Fix>,
@@ -106,7 +108,8 @@ pub struct InterfaceSpec {
     /// `group = "..."` (a point group of one node) or `position = [x, y, z]` with an
     /// optional `radius` (a rigid spider; default 30 mm). `None` only for a reduced body.
     pub location: Option<InterfaceLocation>,
-    /// `mass` / `inertia`: an optional Mass21 point mass.
+    /// `mass` (kg, > 0) / `inertia` (kg·m², as for point masses): an optional Mass21 point
+    /// mass; `inertia` alone is refused.
     pub mass: Option<PointMass>,
 }
 
@@ -151,7 +154,8 @@ pub struct DrumSpec {
     pub profile: Vec<(f64, f64)>,
     /// `interpolation`: `"linear"` or `"cubic"` (monotone cubic, default).
     pub interpolation: Interpolation,
-    /// `[[drum.unbalance]]` (the reference study: 0.3 kg at 235 mm).
+    /// `[[drum.unbalance]]`. Absent: the reference study's 0.3 kg at 235 mm (axial 0, phase
+    /// 0); `unbalance = []` in `[drum]` for none.
     pub unbalance: Vec<UnbalanceSpec>,
 }
 
@@ -211,8 +215,8 @@ pub enum DamperLaw {
         /// Coefficient (N·s/m).
         damping: f64,
     },
-    /// `type = "friction"`: smoothed Coulomb `friction` (N) with `velocity_scale` (m/s) plus
-    /// an optional viscous part `damping` (N·s/m).
+    /// `type = "friction"`: smoothed Coulomb `friction` (N, > 0) with `velocity_scale` (m/s,
+    /// default 2 mm/s) plus an optional viscous part `damping` (N·s/m, default 0).
     Friction {
         /// Coulomb force (N).
         friction: f64,
@@ -239,15 +243,16 @@ pub struct DamperSpec {
 /// A 6-DOF bushing (`[[bushing]]`), e.g. the door gasket.
 #[derive(Debug, Clone)]
 pub struct BushingSpec {
-    /// `name`.
+    /// `name` (default `bushing_1`, ...).
     pub name: String,
     /// `from`.
     pub from: Endpoint,
     /// `to`.
     pub to: Endpoint,
-    /// `stiffness`: translational (N/m) x, y, z then rotational (N·m/rad) x, y, z, global axes.
+    /// `stiffness` (each >= 0, not all zero): translational (N/m) x, y, z then rotational (N·m/rad) x, y, z, global axes.
     pub stiffness: [f64; 6],
-    /// `damping`: translational (N·s/m) then rotational (N·m·s/rad).
+    /// `damping` (each >= 0, default all 0): translational (N·s/m) then rotational
+    /// (N·m·s/rad).
     pub damping: [f64; 6],
 }
 
@@ -263,7 +268,7 @@ pub struct Analyses {
     /// `analyses.rigid_comparison` (default true): FRF and transient again with the
     /// cabinet rigid.
     pub rigid_comparison: bool,
-    /// `[analyses.shapes]`: VTK of the cabinet's retained shapes (default on).
+    /// `analyses.shapes = true|false`: VTK of the cabinet's retained shapes (default true).
     pub shapes_vtk: bool,
 }
 
@@ -284,7 +289,7 @@ pub struct FrfAnalysis {
     /// `spin_gyroscopics` (default true): the drum's spin gyroscopic terms at each frequency.
     pub spin_gyroscopics: bool,
     /// `[[analyses.frf.sweep]]` (default: spring stiffness 5, 7.5, 10 N/mm and damper
-    /// damping 0.05, 0.15, 0.25 N/(mm/s)).
+    /// damping 0.05, 0.15, 0.25 N/(mm/s); `sweep = []` in `[analyses.frf]` for none).
     pub sweeps: Vec<Sweep>,
 }
 
@@ -315,6 +320,7 @@ pub struct TransientAnalysis {
     pub output_step: f64,
     /// `points_per_period` of the highest retained frequency of interest (default 25).
     pub points_per_period: f64,
-    /// `max_frequency` (Hz): step chosen to resolve up to here (default 20 Hz... see docs).
+    /// `max_frequency` (Hz): step chosen to resolve up to here (default 20 Hz: the top of
+    /// the band of interest and the excitation at 1200 rpm).
     pub max_frequency_hz: f64,
 }
