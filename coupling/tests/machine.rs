@@ -832,7 +832,19 @@ damping = [0, 0, 0, "0.2 N m s/rad", 0, 0]
             "transverse_inertia = 0.2",
             "transverse_inertia = 0.2\nunbalance = []",
         ) + "\n[analyses]\nshapes = false\nrigid_comparison = false\n[analyses.modes]\nenabled = false\n[analyses.frf]\nsweep = []\n[analyses.transient]\nenabled = false\n";
+        let text = text.replace(
+            "friction = \"40 N\"",
+            "friction = \"40 N\"\nvelocity_scale = \"5 mm/s\"\ndamping = \"0.1 N/(mm/s)\"",
+        );
         let m = Machine::from_toml(&text, Path::new("m.toml")).unwrap();
+        assert_eq!(
+            m.dampers[0].law,
+            DamperLaw::Friction {
+                friction: 40.0,
+                velocity_scale: 5e-3,
+                damping: 100.0
+            }
+        );
         assert!(m.drum.unbalance.is_empty());
         assert!(m.analyses.modes.is_none() && m.analyses.transient.is_none());
         assert!(m.analyses.frf.as_ref().unwrap().sweeps.is_empty());
@@ -854,5 +866,105 @@ damping = [0, 0, 0, "0.2 N m s/rad", 0, 0]
         let text = text.replace("reduced_body = \"cab.dvb\"", "mesh = \"cab.msh\"");
         let e = Machine::from_toml(&text, Path::new("m.toml")).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("cabinet.interface[0]"));
+    }
+}
+
+mod coverage {
+    use super::*;
+
+    /// The keys serde allows in a table, read back from the unknown-key message.
+    fn allowed_in(text: &str) -> Vec<String> {
+        let e = parse(text).expect_err("the probe key is refused");
+        let m = e.message;
+        let list = m
+            .split("the keys allowed here are: ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{m}"));
+        let list = list.split(". ").next().unwrap();
+        list.split(", ").map(str::to_string).collect()
+    }
+
+    /// Whether the example documents `key`: as `key = ...` (maybe commented out), as a
+    /// table header, or named in backticks in a comment.
+    fn documented(key: &str) -> bool {
+        EXAMPLE.lines().any(|l| {
+            let t = l.trim_start().trim_start_matches('#').trim_start();
+            t.starts_with(&format!("{key} ="))
+                || t.contains(&format!("`{key}`"))
+                || t.contains(&format!("`{key} ="))
+                || t.contains(&format!(".{key}]"))
+                || t.contains(&format!("[{key}]"))
+        })
+    }
+
+    #[test]
+    fn the_example_documents_every_key_of_every_table() {
+        let probe = "zz_probe = 1";
+        let with_point_mass = EXAMPLE
+            .replace("# [[cabinet.point_mass]]", "[[cabinet.point_mass]]")
+            .replace("# group = \"door_ring\"", "group = \"door_ring\"")
+            .replace("# mass = \"0.5 kg\"", "mass = \"0.5 kg\"");
+        let mut tables = 0;
+        for header in [
+            "name = \"drum-washer\"",
+            "[cabinet]",
+            "[cabinet.material]",
+            "[[cabinet.interface]]",
+            "[tub]",
+            "[drum]",
+            "[[drum.unbalance]]",
+            "[[spring]]",
+            "[[damper]]",
+            "[[bushing]]",
+            "[analyses]",
+            "[analyses.modes]",
+            "[analyses.frf]",
+            "[[analyses.frf.sweep]]",
+            "[analyses.transient]",
+        ] {
+            let (text, _) = insert_after(header, 0, probe);
+            for key in allowed_in(&text) {
+                assert!(
+                    documented(&key),
+                    "`{key}` (after {header}) is not documented"
+                );
+            }
+            tables += 1;
+        }
+        let at = line_of(&with_point_mass, "mass = \"0.5 kg\"", 0);
+        let mut lines: Vec<&str> = with_point_mass.lines().collect();
+        lines.insert(at, probe);
+        let keys = allowed_in(&lines.join("\n"));
+        assert_eq!(keys, ["group", "mass", "inertia"]);
+        assert!(keys.iter().all(|k| documented(k)));
+        assert_eq!(tables, 15);
+    }
+
+    #[test]
+    fn every_key_line_of_the_example_has_a_span() {
+        let m = parse(EXAMPLE).unwrap();
+        let lines: std::collections::BTreeSet<usize> =
+            m.spans.iter().map(|(_, l)| l.line).collect();
+        let mut checked = 0;
+        for (i, l) in EXAMPLE.lines().enumerate() {
+            let t = l.trim_start();
+            if t.is_empty() || t.starts_with('#') || t.starts_with(']') {
+                continue;
+            }
+            assert!(
+                lines.contains(&(i + 1)),
+                "line {}: {l:?} has no recorded key",
+                i + 1
+            );
+            checked += 1;
+        }
+        assert!(checked > 100, "{checked}");
+        // and the recorded paths are the dotted ones
+        assert!(
+            m.spans
+                .iter()
+                .any(|(f, _)| f == "analyses.frf.sweep[1].values[2]")
+        );
+        assert!(m.spans.len() > 200, "{}", m.spans.len());
     }
 }

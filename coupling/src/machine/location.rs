@@ -26,6 +26,21 @@ impl Spans {
         self.map.insert(field.into(), at);
     }
 
+    /// Every recorded field and its location, sorted by field path.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, Location)> + '_ {
+        self.map.iter().map(|(k, l)| (k.as_str(), *l))
+    }
+
+    /// Number of recorded fields.
+    pub fn len(&self) -> usize {
+        self.map.len()
+    }
+
+    /// Whether nothing is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.map.is_empty()
+    }
+
     /// Location of `field`, or of its nearest recorded parent (`a.b[2].c` → `a.b[2]` → `a.b`
     /// → `a`).
     pub fn locate(&self, field: &str) -> Option<Location> {
