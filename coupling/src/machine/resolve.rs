@@ -171,8 +171,8 @@ impl Cx<'_> {
             Err(self.err(
                 field,
                 format!(
-                    "must be > 0, got {v} = {x} {}; give a positive value (units such as {})",
-                    kind.si_unit(),
+                    "must be > 0, got {}; give a positive value (units such as {})",
+                    shown(v, x, kind.si_unit()),
                     kind.examples()
                 ),
             ))
@@ -188,8 +188,8 @@ impl Cx<'_> {
             Err(self.err(
                 field,
                 format!(
-                    "must be >= 0, got {v} = {x} {}; give zero or a positive value",
-                    kind.si_unit()
+                    "must be >= 0, got {}; give zero or a positive value",
+                    shown(v, x, kind.si_unit())
                 ),
             ))
         }
@@ -1272,6 +1272,14 @@ fn join(prefix: &str, key: &str) -> String {
         key.to_string()
     } else {
         format!("{prefix}.{key}")
+    }
+}
+
+/// A value as written and in SI: `-7500 N/m`, `"-7.5 N/mm" = -7500 N/m`.
+fn shown(v: &Quantity, si: f64, unit: &str) -> String {
+    match v {
+        Quantity::Number(_) => format!("{si} {unit}"),
+        Quantity::Text(_) => format!("{v} = {si} {unit}"),
     }
 }
 
