@@ -3,5 +3,6 @@
 //! `machine.toml` model; the rigid–flexible system and its analyses arrive with `couple run`.
 #![deny(missing_docs)]
 
-pub mod units;
 pub mod machine;
+pub mod report;
+pub mod units;
