@@ -209,6 +209,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &front,
     )?;
     std::fs::write(dir.join("pareto.svg"), fig.to_svg()?)?;
+    // 5. Design study (Fig. 10 style): objective and sensitivity at 5 levels, 2 x 2 panels.
+    let levels = [3.75, 5.625, 7.5, 9.375, 11.25];
+    let obj = |i: usize, k: f64| match i {
+        0 => surface(k, 0.15),
+        1 => 5.8 + 4.0 / k,
+        2 => 2.0 * k * 6.0,
+        _ => 30.0 + 0.5 * k,
+    };
+    let names = [
+        ("OB1 max displacement Y", "mm"),
+        ("OB2 max displacement Z", "mm"),
+        ("OB3 top suspension force", "N"),
+        ("OB4 bottom suspension force", "N"),
+    ];
+    let mut grid = Grid::new(2)
+        .title("Design study: spring stiffness DV1")
+        .panel_size(560.0, 340.0);
+    for (i, (name, unit)) in names.iter().enumerate() {
+        let v: Vec<f64> = levels.iter().map(|&k| obj(i, k)).collect();
+        let h = 1e-3;
+        let s: Vec<f64> = levels
+            .iter()
+            .map(|&k| (obj(i, k + h) - obj(i, k - h)) / (2.0 * h))
+            .collect();
+        grid = grid.panel(
+            Figure::new(*name)
+                .x_axis(Axis::linear("DV1 spring stiffness (N/mm)"))
+                .y_axis(Axis::linear(format!("{name} ({unit})")))
+                .y2_axis(Axis::linear(format!("Sensitivity ({unit}/(N/mm))")))
+                .series(Series::line("objective", levels.to_vec(), v).markers())
+                .series(
+                    Series::line("sensitivity", levels.to_vec(), s)
+                        .marker(coupling::report::plot::Marker::Square)
+                        .dashed()
+                        .on_y2(),
+                ),
+        );
+    }
+    std::fs::write(dir.join("design_study.svg"), grid.to_svg()?)?;
+
     println!(
         "wrote frf.svg, spin_up.svg, contour.svg, pareto.svg to {}",
         dir.display()

@@ -831,3 +831,42 @@ fn pareto_filter_and_figure() {
         .is_err()
     );
 }
+
+#[test]
+fn degenerate_data_still_give_valid_figures() {
+    let cases = vec![
+        Figure::new("empty"),
+        Figure::new("all missing").series(Series::line(
+            "n",
+            vec![f64::NAN; 3],
+            vec![1.0, f64::NAN, 2.0],
+        )),
+        Figure::new("one point").series(Series::line("p", vec![1.0], vec![2.0])),
+        Figure::new("constant")
+            .series(Series::line("c", vec![0.0, 1.0, 2.0], vec![3.0, 3.0, 3.0]).markers()),
+        Figure::new("log, non-positive only")
+            .x_axis(Axis::log("f (Hz)"))
+            .series(Series::line("z", vec![-1.0, 0.0], vec![1.0, 2.0])),
+        Figure::new("").series(Series::line("", vec![0.0, 1.0], vec![0.0, 1.0])),
+    ];
+    for f in cases {
+        let svg = f.to_svg().unwrap();
+        let els = svg_ok(&svg);
+        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{svg}");
+        // every tick label parses as a number
+        for e in els
+            .iter()
+            .filter(|e| e.name == "text" && e.attr("font-size") == Some("12"))
+        {
+            if e.text
+                .chars()
+                .all(|c| c.is_ascii_digit() || "-.e".contains(c))
+            {
+                assert!(e.text.parse::<f64>().is_ok(), "{}", e.text);
+            }
+        }
+    }
+    // a constant series gets a non-empty range around its value
+    let a = Axis::linear("y").resolve(Some((3.0, 3.0)), 5).unwrap();
+    assert!(a.min < 3.0 && a.max > 3.0);
+}

@@ -272,8 +272,14 @@ impl Axis {
             None => match self.scale {
                 Scale::Linear => {
                     let (a, b) = data.unwrap_or((0.0, 1.0));
-                    let (a, b) = if a == b {
-                        let d = if a == 0.0 { 1.0 } else { a.abs() * 0.1 };
+                    // constant data, or data constant up to rounding noise (a finite-difference
+                    // sensitivity of a linear response): a range of ±10 % about the value
+                    let (a, b) = if b - a <= 1e-9 * a.abs().max(b.abs()) {
+                        let d = if a == 0.0 && b == 0.0 {
+                            1.0
+                        } else {
+                            a.abs().max(b.abs()) * 0.1
+                        };
                         (a - d, b + d)
                     } else {
                         (a, b)
@@ -709,8 +715,9 @@ impl Annotation {
 /// Where the legend goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LegendPosition {
-    /// The corner of the plot area where the box covers the fewest data points and labels
-    /// (top right on a tie). The default.
+    /// Inside the plot area where the box covers the fewest data points, markers and
+    /// labels: a corner (top right, top left, bottom right, bottom left, in this order on a
+    /// tie), else the middle of an edge. The default.
     Auto,
     /// Top right.
     TopRight,
@@ -1127,7 +1134,10 @@ impl Figure {
                 for p in parts.iter().flatten() {
                     if view.contains(*p) {
                         marker(&mut g, shape, p.0, p.1, if s.line { 3.8 } else { 4.5 });
-                        occupied.push(*p);
+                        // a hidden marker is worse than a hidden stretch of line
+                        for _ in 0..5 {
+                            occupied.push(*p);
+                        }
                     }
                 }
                 if !g.is_empty() {
@@ -1299,7 +1309,14 @@ impl Figure {
             &self.x.label,
             "",
         );
-        let ylab_x = 12.0 + LABEL_FONT * 0.8;
+        let tick_w = |a: &ResolvedAxis| {
+            a.major
+                .iter()
+                .map(|t| text_width(&t.label, TICK_FONT))
+                .fold(0.0, f64::max)
+        };
+        // rotated labels sit a fixed gap beyond their tick labels, whatever the margins
+        let ylab_x = l - 8.0 - tick_w(&fr.y) - 10.0 - LABEL_FONT * 0.2;
         let _ = writeln!(
             out,
             r#"<text x="0" y="0" font-size="{}" text-anchor="middle" transform="translate({} {}) rotate(-90)">{}</text>"#,
@@ -1309,7 +1326,7 @@ impl Figure {
             escape(&self.y.label)
         );
         if let Some(a) = &self.y2 {
-            let x = w - 12.0 - LABEL_FONT * 0.2;
+            let x = l + pw + 8.0 + fr.y2.as_ref().map_or(0.0, tick_w) + 10.0 + LABEL_FONT * 0.8;
             let _ = writeln!(
                 out,
                 r#"<text x="0" y="0" font-size="{}" text-anchor="middle" transform="translate({} {}) rotate(-90)">{}</text>"#,
@@ -1333,11 +1350,18 @@ impl Figure {
                 + 10.0;
             let bh = entries.len() as f64 * row + 10.0;
             let inset = 8.0;
+            let (xr, xc, xl) = (l + pw - inset - bw, l + (pw - bw) / 2.0, l + inset);
+            let (yt, ym, yb) = (t + inset, t + (ph - bh) / 2.0, t + ph - inset - bh);
+            // the four corners first (in this order of preference), then the edge middles
             let corners = [
-                (l + pw - inset - bw, t + inset),
-                (l + inset, t + inset),
-                (l + pw - inset - bw, t + ph - inset - bh),
-                (l + inset, t + ph - inset - bh),
+                (xr, yt),
+                (xl, yt),
+                (xr, yb),
+                (xl, yb),
+                (xc, yt),
+                (xc, yb),
+                (xr, ym),
+                (xl, ym),
             ];
             let idx = match self.legend {
                 LegendPosition::TopRight => 0,
