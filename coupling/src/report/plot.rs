@@ -814,6 +814,40 @@ fn text_width(s: &str, size: f64) -> f64 {
     s.chars().count() as f64 * CHAR_W * size
 }
 
+/// The font size (at most `base`, at least 9 px) at which `s` fits in `avail` px.
+fn fit_font(s: &str, base: f64, avail: f64) -> f64 {
+    let w = text_width(s, base);
+    if w <= avail || w == 0.0 {
+        base
+    } else {
+        (base * avail / w).max(9.0)
+    }
+}
+
+/// A bold title centred on `cx` if it fits there, shrunk and shifted to stay inside `w`.
+fn title_text(out: &mut String, cx: f64, y: f64, w: f64, base: f64, s: &str) {
+    let size = fit_font(s, base, w - 20.0);
+    let tw = text_width(s, size);
+    let cx = if tw + 20.0 >= w {
+        w / 2.0
+    } else {
+        cx.clamp(10.0 + tw / 2.0, w - 10.0 - tw / 2.0)
+    };
+    text(out, cx, y, size, "middle", s, r#" font-weight="bold""#);
+}
+
+/// An axis label rotated to read upwards, centred on `(x, y)`, shrunk to fit `avail` px.
+fn rotated_label(out: &mut String, x: f64, y: f64, avail: f64, s: &str) {
+    let _ = writeln!(
+        out,
+        r#"<text x="0" y="0" font-size="{}" text-anchor="middle" transform="translate({} {}) rotate(-90)">{}</text>"#,
+        n(fit_font(s, LABEL_FONT, avail)),
+        n(x),
+        n(y),
+        escape(s)
+    );
+}
+
 impl Figure {
     /// An empty figure of 800 × 500 px.
     pub fn new(title: impl Into<String>) -> Self {
@@ -967,14 +1001,15 @@ impl Figure {
                 .fold(0.0, f64::max)
         };
         let left = 12.0 + LABEL_FONT + 10.0 + tick_w(&y) + 8.0;
+        let x_probe = self.x.resolve(self.x_extent(), 8)?;
+        let label_w = tick_w(&x_probe).max(20.0);
         let right = match &y2 {
             Some(a) => 8.0 + tick_w(a) + 10.0 + LABEL_FONT + 12.0,
-            None => 24.0,
+            // room for half of the last x tick label
+            None => (label_w / 2.0 + 8.0).max(24.0),
         };
         let (left, right) = margins.unwrap_or((left, right));
         let pw = (w - left - right).max(40.0);
-        let x_probe = self.x.resolve(self.x_extent(), 8)?;
-        let label_w = tick_w(&x_probe).max(20.0);
         let xtarget = ((pw / (label_w + 40.0)).floor() as usize).clamp(2, 10);
         let x = self.x.resolve(self.x_extent(), xtarget)?;
         Ok(Frame {
@@ -1014,14 +1049,13 @@ impl Figure {
         let (l, t, pw, ph) = (fr.left, fr.top, fr.width, fr.height);
         // title
         if !self.title.is_empty() {
-            text(
+            title_text(
                 out,
                 l + pw / 2.0,
                 14.0 + TITLE_FONT * 0.8,
+                w,
                 TITLE_FONT,
-                "middle",
                 &self.title,
-                r#" font-weight="bold""#,
             );
         }
         // plot background, grid
@@ -1225,117 +1259,13 @@ impl Figure {
             }
         }
 
-        // frame, ticks, tick labels, axis labels
-        let _ = writeln!(
+        draw_axes(
             out,
-            r#"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="black" stroke-width="1"/>"#,
-            n(l),
-            n(t),
-            n(pw),
-            n(ph)
-        );
-        let mut ticks = String::new();
-        let mut last_right = f64::NEG_INFINITY;
-        for tk in &fr.x.major {
-            let Some(f) = fr.x.fraction(tk.value) else {
-                continue;
-            };
-            let px = l + f * pw;
-            let _ = write!(ticks, "M{} {}v5", n(px), n(t + ph));
-            let tw = text_width(&tk.label, TICK_FONT);
-            if px - tw / 2.0 > last_right + 4.0 {
-                text(
-                    out,
-                    px,
-                    t + ph + 8.0 + TICK_FONT,
-                    TICK_FONT,
-                    "middle",
-                    &tk.label,
-                    "",
-                );
-                last_right = px + tw / 2.0;
-            }
-        }
-        for &v in &fr.x.minor {
-            if let Some(f) = fr.x.fraction(v) {
-                let _ = write!(ticks, "M{} {}v3", n(l + f * pw), n(t + ph));
-            }
-        }
-        let yticks = |out: &mut String, ticks: &mut String, a: &ResolvedAxis, right: bool| {
-            let x0 = if right { l + pw } else { l };
-            let sgn = if right { 1.0 } else { -1.0 };
-            for tk in &a.major {
-                let Some(f) = a.fraction(tk.value) else {
-                    continue;
-                };
-                let py = t + (1.0 - f) * ph;
-                let _ = write!(ticks, "M{} {}h{}", n(x0), n(py), n(5.0 * sgn));
-                text(
-                    out,
-                    x0 + sgn * 8.0,
-                    py + TICK_FONT * 0.35,
-                    TICK_FONT,
-                    if right { "start" } else { "end" },
-                    &tk.label,
-                    "",
-                );
-            }
-            for &v in &a.minor {
-                if let Some(f) = a.fraction(v) {
-                    let _ = write!(
-                        ticks,
-                        "M{} {}h{}",
-                        n(x0),
-                        n(t + (1.0 - f) * ph),
-                        n(3.0 * sgn)
-                    );
-                }
-            }
-        };
-        yticks(out, &mut ticks, &fr.y, false);
-        if let Some(a) = &fr.y2 {
-            yticks(out, &mut ticks, a, true);
-        }
-        let _ = writeln!(
-            out,
-            r#"<path d="{ticks}" stroke="black" stroke-width="1" fill="none"/>"#
-        );
-        text(
-            out,
-            l + pw / 2.0,
-            t + ph + 8.0 + TICK_FONT + 10.0 + LABEL_FONT,
-            LABEL_FONT,
-            "middle",
+            &fr,
             &self.x.label,
-            "",
+            &self.y.label,
+            self.y2.as_ref().map(|a| a.label.as_str()),
         );
-        let tick_w = |a: &ResolvedAxis| {
-            a.major
-                .iter()
-                .map(|t| text_width(&t.label, TICK_FONT))
-                .fold(0.0, f64::max)
-        };
-        // rotated labels sit a fixed gap beyond their tick labels, whatever the margins
-        let ylab_x = l - 8.0 - tick_w(&fr.y) - 10.0 - LABEL_FONT * 0.2;
-        let _ = writeln!(
-            out,
-            r#"<text x="0" y="0" font-size="{}" text-anchor="middle" transform="translate({} {}) rotate(-90)">{}</text>"#,
-            n(LABEL_FONT),
-            n(ylab_x),
-            n(t + ph / 2.0),
-            escape(&self.y.label)
-        );
-        if let Some(a) = &self.y2 {
-            let x = l + pw + 8.0 + fr.y2.as_ref().map_or(0.0, tick_w) + 10.0 + LABEL_FONT * 0.8;
-            let _ = writeln!(
-                out,
-                r#"<text x="0" y="0" font-size="{}" text-anchor="middle" transform="translate({} {}) rotate(-90)">{}</text>"#,
-                n(LABEL_FONT),
-                n(x),
-                n(t + ph / 2.0),
-                escape(&a.label)
-            );
-        }
 
         // legend
         if self.legend != LegendPosition::Hidden && !entries.is_empty() {
@@ -1801,14 +1731,13 @@ impl Grid {
         let mut out = String::new();
         svg_open(&mut out, w, h);
         if !self.title.is_empty() {
-            text(
+            title_text(
                 &mut out,
                 w / 2.0,
                 8.0 + TITLE_FONT,
+                w,
                 TITLE_FONT + 1.0,
-                "middle",
                 &self.title,
-                r#" font-weight="bold""#,
             );
         }
         for (i, p) in panels.iter().enumerate() {
@@ -2005,14 +1934,13 @@ impl ContourPlot {
         let mut out = String::new();
         svg_open(&mut out, w, h);
         if !self.title.is_empty() {
-            text(
+            title_text(
                 &mut out,
                 left + pw / 2.0,
                 14.0 + TITLE_FONT * 0.8,
+                w,
                 TITLE_FONT,
-                "middle",
                 &self.title,
-                r#" font-weight="bold""#,
             );
         }
         let nb = levels.len() - 1;
@@ -2095,7 +2023,7 @@ impl ContourPlot {
         }
         out.push_str("</g>\n");
         // axes: reuse the figure renderer's frame drawing by a figure without series
-        fig.render_axes_only(&mut out, &fr);
+        draw_axes(&mut out, &fr, &fig.x.label, &fig.y.label, None);
         // points
         for (x, y, label) in &self.points {
             let Some((qx, qy)) = fr.to_px(*x, *y) else {
@@ -2173,100 +2101,111 @@ impl ContourPlot {
             }
         }
         let _ = writeln!(out, r#"<path d="{d}" stroke="black" fill="none"/>"#);
-        let _ = writeln!(
-            out,
-            r#"<text x="0" y="0" font-size="{}" text-anchor="middle" transform="translate({} {}) rotate(-90)">{}</text>"#,
-            n(LABEL_FONT),
-            n(w - 12.0 - LABEL_FONT * 0.2),
-            n(top + ph / 2.0),
-            escape(&self.z_label)
-        );
+        let zlab_x = bx + bwid + 8.0 + zw + 12.0 + LABEL_FONT * 0.8;
+        rotated_label(&mut out, zlab_x, top + ph / 2.0, ph, &self.z_label);
         out.push_str("</svg>\n");
         Ok(out)
     }
 }
 
-impl Figure {
-    /// Frame, ticks and labels of `fr` (no series, no title): used by the contour plot.
-    fn render_axes_only(&self, out: &mut String, fr: &Frame) {
-        let (l, t, pw, ph) = (fr.left, fr.top, fr.width, fr.height);
-        let _ = writeln!(
-            out,
-            r#"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="black" stroke-width="1"/>"#,
-            n(l),
-            n(t),
-            n(pw),
-            n(ph)
-        );
-        let mut ticks = String::new();
-        let mut last_right = f64::NEG_INFINITY;
-        for tk in &fr.x.major {
-            let Some(f) = fr.x.fraction(tk.value) else {
-                continue;
-            };
-            let px = l + f * pw;
-            let _ = write!(ticks, "M{} {}v5", n(px), n(t + ph));
-            let tw = text_width(&tk.label, TICK_FONT);
-            if px - tw / 2.0 > last_right + 4.0 {
-                text(
-                    out,
-                    px,
-                    t + ph + 8.0 + TICK_FONT,
-                    TICK_FONT,
-                    "middle",
-                    &tk.label,
-                    "",
-                );
-                last_right = px + tw / 2.0;
-            }
+/// Frame, ticks, tick labels and axis labels of a laid-out plot area.
+fn draw_axes(out: &mut String, fr: &Frame, xlabel: &str, ylabel: &str, y2label: Option<&str>) {
+    let (l, t, pw, ph) = (fr.left, fr.top, fr.width, fr.height);
+    let _ = writeln!(
+        out,
+        r#"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="black" stroke-width="1"/>"#,
+        n(l),
+        n(t),
+        n(pw),
+        n(ph)
+    );
+    let mut ticks = String::new();
+    let mut last_right = f64::NEG_INFINITY;
+    for tk in &fr.x.major {
+        let Some(f) = fr.x.fraction(tk.value) else {
+            continue;
+        };
+        let px = l + f * pw;
+        let _ = write!(ticks, "M{} {}v5", n(px), n(t + ph));
+        let tw = text_width(&tk.label, TICK_FONT);
+        if px - tw / 2.0 > last_right + 4.0 {
+            text(
+                out,
+                px,
+                t + ph + 8.0 + TICK_FONT,
+                TICK_FONT,
+                "middle",
+                &tk.label,
+                "",
+            );
+            last_right = px + tw / 2.0;
         }
-        for &v in &fr.x.minor {
-            if let Some(f) = fr.x.fraction(v) {
-                let _ = write!(ticks, "M{} {}v3", n(l + f * pw), n(t + ph));
-            }
+    }
+    for &v in &fr.x.minor {
+        if let Some(f) = fr.x.fraction(v) {
+            let _ = write!(ticks, "M{} {}v3", n(l + f * pw), n(t + ph));
         }
-        for tk in &fr.y.major {
-            let Some(f) = fr.y.fraction(tk.value) else {
+    }
+    let yticks = |out: &mut String, ticks: &mut String, a: &ResolvedAxis, right: bool| {
+        let x0 = if right { l + pw } else { l };
+        let sgn = if right { 1.0 } else { -1.0 };
+        for tk in &a.major {
+            let Some(f) = a.fraction(tk.value) else {
                 continue;
             };
             let py = t + (1.0 - f) * ph;
-            let _ = write!(ticks, "M{} {}h-5", n(l), n(py));
+            let _ = write!(ticks, "M{} {}h{}", n(x0), n(py), n(5.0 * sgn));
             text(
                 out,
-                l - 8.0,
+                x0 + sgn * 8.0,
                 py + TICK_FONT * 0.35,
                 TICK_FONT,
-                "end",
+                if right { "start" } else { "end" },
                 &tk.label,
                 "",
             );
         }
-        for &v in &fr.y.minor {
-            if let Some(f) = fr.y.fraction(v) {
-                let _ = write!(ticks, "M{} {}h-3", n(l), n(t + (1.0 - f) * ph));
+        for &v in &a.minor {
+            if let Some(f) = a.fraction(v) {
+                let _ = write!(
+                    ticks,
+                    "M{} {}h{}",
+                    n(x0),
+                    n(t + (1.0 - f) * ph),
+                    n(3.0 * sgn)
+                );
             }
         }
-        let _ = writeln!(
-            out,
-            r#"<path d="{ticks}" stroke="black" stroke-width="1" fill="none"/>"#
-        );
-        text(
-            out,
-            l + pw / 2.0,
-            t + ph + 8.0 + TICK_FONT + 10.0 + LABEL_FONT,
-            LABEL_FONT,
-            "middle",
-            &self.x.label,
-            "",
-        );
-        let _ = writeln!(
-            out,
-            r#"<text x="0" y="0" font-size="{}" text-anchor="middle" transform="translate({} {}) rotate(-90)">{}</text>"#,
-            n(LABEL_FONT),
-            n(12.0 + LABEL_FONT * 0.8),
-            n(t + ph / 2.0),
-            escape(&self.y.label)
-        );
+    };
+    yticks(out, &mut ticks, &fr.y, false);
+    if let Some(a) = &fr.y2 {
+        yticks(out, &mut ticks, a, true);
+    }
+    let _ = writeln!(
+        out,
+        r#"<path d="{ticks}" stroke="black" stroke-width="1" fill="none"/>"#
+    );
+    text(
+        out,
+        l + pw / 2.0,
+        t + ph + 8.0 + TICK_FONT + 10.0 + LABEL_FONT,
+        fit_font(xlabel, LABEL_FONT, pw),
+        "middle",
+        xlabel,
+        "",
+    );
+    let tick_w = |a: &ResolvedAxis| {
+        a.major
+            .iter()
+            .map(|t| text_width(&t.label, TICK_FONT))
+            .fold(0.0, f64::max)
+    };
+    // rotated labels sit a fixed gap beyond their tick labels, whatever the margins
+    let ylab_x = l - 8.0 - tick_w(&fr.y) - 10.0 - LABEL_FONT * 0.2;
+    rotated_label(out, ylab_x, t + ph / 2.0, ph, ylabel);
+    if let Some(label) = y2label {
+        let x = l + pw + 8.0 + fr.y2.as_ref().map_or(0.0, tick_w) + 10.0 + LABEL_FONT * 0.8;
+        rotated_label(out, x, t + ph / 2.0, ph, label);
     }
 }
 
