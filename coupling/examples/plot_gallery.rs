@@ -1,4 +1,4 @@
-//! Writes example SVG plots (an FRF overlay, a two-panel spin-up history with the drum speed
+//! Writes example SVG plots (FRF overlays, a two-panel spin-up history with the drum speed
 //! on a right-hand axis, a response-surface contour and a Pareto scatter) to the folder given
 //! on the command line, for looking at the plot writer's output.
 //!
@@ -249,8 +249,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     std::fs::write(dir.join("design_study.svg"), grid.to_svg()?)?;
 
+    // 6. A small figure with long labels: the layout must shrink text, not cut it.
+    let fig =
+        Figure::new("Spring force at the top suspension points over the whole frequency band")
+            .x_axis(
+                Axis::log("Excitation frequency of the rotating unbalance (Hz)").range(0.01, 20.0),
+            )
+            .y_axis(Axis::log("Dynamic spring force amplitude (N)"))
+            .series(Series::line(
+                "k = 7.5 N/mm, c = 0.15 N/(mm/s)",
+                f.clone(),
+                f.iter()
+                    .map(|&f| 2.0 * 7.5e3 * amplitude(f, 2.0 * 7.5e3, 300.0))
+                    .collect::<Vec<_>>(),
+            ))
+            .size(420.0, 280.0);
+    std::fs::write(dir.join("compact.svg"), fig.to_svg()?)?;
+
     println!(
-        "wrote frf.svg, spin_up.svg, contour.svg, pareto.svg to {}",
+        "wrote frf, frf_loglog, spin_up, contour, pareto, design_study, compact (.svg) to {}",
         dir.display()
     );
     Ok(())

@@ -870,3 +870,43 @@ fn degenerate_data_still_give_valid_figures() {
     let a = Axis::linear("y").resolve(Some((3.0, 3.0)), 5).unwrap();
     assert!(a.min < 3.0 && a.max > 3.0);
 }
+
+#[test]
+fn legend_moves_below_when_every_inside_place_hides_data() {
+    // a zig-zag filling the whole plot area
+    let x: Vec<f64> = (0..400).map(|i| i as f64 / 399.0).collect();
+    let y: Vec<f64> = (0..400)
+        .map(|i| if i % 2 == 0 { 0.0 } else { 1.0 })
+        .collect();
+    let f = Figure::new("")
+        .x_axis(Axis::linear("x").range(0.0, 1.0))
+        .y_axis(Axis::linear("y").range(0.0, 1.0))
+        .series(Series::line("zig-zag", x, y));
+    let svg = f.to_svg().unwrap();
+    let els = svg_ok(&svg);
+    let (_, ly) = legend_rect(&els);
+    // the plot area of the final layout, from its clip rectangle
+    let clip = els.iter().position(|e| e.name == "clipPath").unwrap();
+    let top: f64 = els[clip + 1].attr("y").unwrap().parse().unwrap();
+    let height: f64 = els[clip + 1].attr("height").unwrap().parse().unwrap();
+    assert!(
+        ly > top + height + 20.0,
+        "legend at {ly}, plot bottom {}",
+        top + height
+    );
+    assert!(ly < 500.0);
+    // and it stays inside the figure, with the x label above it
+    let xl = els
+        .iter()
+        .find(|e| e.name == "text" && e.text == "x")
+        .unwrap();
+    let xl_y: f64 = xl.attr("y").unwrap().parse().unwrap();
+    assert!(xl_y < ly);
+    // explicitly below works for a free plot too
+    let f = Figure::new("")
+        .series(Series::line("a", vec![0.0, 1.0], vec![0.0, 0.0]))
+        .legend(LegendPosition::Below);
+    let fr = f.frame().unwrap();
+    let (_, ly) = legend_rect(&svg_ok(&f.to_svg().unwrap()));
+    assert!(ly > fr.top + fr.height);
+}

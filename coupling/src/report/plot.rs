@@ -727,6 +727,10 @@ pub enum LegendPosition {
     BottomRight,
     /// Bottom left.
     BottomLeft,
+    /// Below the plot, under the x axis label, entries side by side (wrapped into rows).
+    /// [`LegendPosition::Auto`] moves the legend here when every place inside the plot area
+    /// would hide data and the plot area keeps at least 60 % of its height.
+    Below,
     /// No legend.
     Hidden,
 }
@@ -974,19 +978,45 @@ impl Figure {
     /// # Errors
     /// As [`Figure::to_svg`].
     pub fn frame(&self) -> Result<Frame, PlotError> {
-        self.layout(self.width, self.height, None)
+        self.layout(
+            self.width,
+            self.height,
+            None,
+            self.legend == LegendPosition::Below,
+        )
+    }
+
+    /// Names shown in the legend.
+    fn legend_names(&self) -> Vec<&str> {
+        if self.legend == LegendPosition::Hidden {
+            return Vec::new();
+        }
+        self.series
+            .iter()
+            .filter(|s| !s.name.is_empty())
+            .map(|s| s.name.as_str())
+            .collect()
     }
 
     /// Lays out at `w × h`; `margins` forces the left and right margins (a grid aligns the
     /// plot areas of a column with them).
-    fn layout(&self, w: f64, h: f64, margins: Option<(f64, f64)>) -> Result<Frame, PlotError> {
+    fn layout(
+        &self,
+        w: f64,
+        h: f64,
+        margins: Option<(f64, f64)>,
+        below: bool,
+    ) -> Result<Frame, PlotError> {
         self.validate()?;
         let top = if self.title.is_empty() {
             14.0
         } else {
             14.0 + TITLE_FONT + 12.0
         };
-        let bottom = 8.0 + TICK_FONT + 10.0 + LABEL_FONT + 10.0;
+        let mut bottom = 8.0 + TICK_FONT + 10.0 + LABEL_FONT + 10.0;
+        if below {
+            bottom += below_rows(&self.legend_names(), w).len() as f64 * LEGEND_ROW + 10.0 + 4.0;
+        }
         let ph_est = (h - top - bottom).max(40.0);
         let ytarget = ((ph_est / 60.0).round() as usize).clamp(2, 10);
         let y = self.y.resolve(self.y_extent(false), ytarget)?;
@@ -1030,14 +1060,14 @@ impl Figure {
     pub fn to_svg(&self) -> Result<String, PlotError> {
         let mut out = String::new();
         svg_open(&mut out, self.width, self.height);
-        self.render(&mut out, self.width, self.height, "f0", None)?;
+        self.render_auto(&mut out, self.width, self.height, "f0", None)?;
         out.push_str("</svg>\n");
         Ok(out)
     }
 
     /// Renders into `out` at the origin of the current user space with size `w × h`; ids
     /// (clip paths) are prefixed by `id`.
-    fn render(
+    fn render_auto(
         &self,
         out: &mut String,
         w: f64,
@@ -1045,7 +1075,33 @@ impl Figure {
         id: &str,
         margins: Option<(f64, f64)>,
     ) -> Result<(), PlotError> {
-        let fr = self.layout(w, h, margins)?;
+        let below = self.legend == LegendPosition::Below;
+        let mut first = String::new();
+        let hides = self.render(&mut first, w, h, id, margins, below)?;
+        if hides && self.legend == LegendPosition::Auto {
+            let h0 = self.layout(w, h, margins, false)?.height;
+            let h1 = self.layout(w, h, margins, true)?.height;
+            if h1 >= 0.6 * h0 {
+                self.render(out, w, h, id, margins, true)?;
+                return Ok(());
+            }
+        }
+        out.push_str(&first);
+        Ok(())
+    }
+
+    /// Renders; returns whether a legend placed inside the plot area hides data.
+    fn render(
+        &self,
+        out: &mut String,
+        w: f64,
+        h: f64,
+        id: &str,
+        margins: Option<(f64, f64)>,
+        below: bool,
+    ) -> Result<bool, PlotError> {
+        let fr = self.layout(w, h, margins, below)?;
+        let mut hides = false;
         let (l, t, pw, ph) = (fr.left, fr.top, fr.width, fr.height);
         // title
         if !self.title.is_empty() {
@@ -1268,8 +1324,77 @@ impl Figure {
         );
 
         // legend
-        if self.legend != LegendPosition::Hidden && !entries.is_empty() {
-            let row = LEGEND_FONT + 7.0;
+        let draw_entry = |out: &mut String,
+                          x0: f64,
+                          cy: f64,
+                          (name, color, line, dashed, mk): &(
+            String,
+            Color,
+            bool,
+            bool,
+            Option<Marker>,
+        )| {
+            if *line {
+                let dash = if *dashed {
+                    r#" stroke-dasharray="7 4""#
+                } else {
+                    ""
+                };
+                let _ = writeln!(
+                    out,
+                    r#"<line x1="{0}" y1="{2}" x2="{1}" y2="{2}" stroke="{3}" stroke-width="2"{dash}/>"#,
+                    n(x0 + 10.0),
+                    n(x0 + 40.0),
+                    n(cy),
+                    color.hex()
+                );
+            }
+            if let Some(shape) = mk {
+                let mut g = String::new();
+                marker(&mut g, *shape, x0 + 25.0, cy, 3.8);
+                let _ = writeln!(
+                    out,
+                    r#"<g fill="{}" stroke="white" stroke-width="0.8">{g}</g>"#,
+                    color.hex()
+                );
+            }
+            text(
+                out,
+                x0 + 48.0,
+                cy + LEGEND_FONT * 0.35,
+                LEGEND_FONT,
+                "start",
+                name,
+                "",
+            );
+        };
+        if below && !entries.is_empty() {
+            let names: Vec<&str> = entries.iter().map(|e| e.0.as_str()).collect();
+            let rows = below_rows(&names, w);
+            let row_w =
+                |r: &Vec<usize>| r.iter().map(|&i| below_entry_width(names[i])).sum::<f64>();
+            let bw = rows.iter().map(row_w).fold(0.0, f64::max) + 4.0;
+            let bh = rows.len() as f64 * LEGEND_ROW + 10.0;
+            let x0 = (l + (pw - bw) / 2.0).clamp(4.0, (w - bw - 4.0).max(4.0));
+            let y0 = t + ph + 8.0 + TICK_FONT + 10.0 + LABEL_FONT + 10.0;
+            let _ = writeln!(
+                out,
+                r##"<rect x="{}" y="{}" width="{}" height="{}" fill="white" stroke="#8c8c8c" stroke-width="0.8" rx="3"/>"##,
+                n(x0),
+                n(y0),
+                n(bw),
+                n(bh)
+            );
+            for (r, row) in rows.iter().enumerate() {
+                let cy = y0 + 5.0 + LEGEND_ROW * (r as f64 + 0.5);
+                let mut x = x0 + 2.0 + (bw - 4.0 - row_w(row)) / 2.0;
+                for &i in row {
+                    draw_entry(out, x, cy, &entries[i]);
+                    x += below_entry_width(names[i]);
+                }
+            }
+        } else if self.legend != LegendPosition::Hidden && !entries.is_empty() {
+            let row = LEGEND_ROW;
             let bw = 10.0
                 + 30.0
                 + 8.0
@@ -1319,6 +1444,7 @@ impl Figure {
                             best_n = k;
                         }
                     }
+                    hides = best_n > 0;
                     best
                 }
             };
@@ -1331,45 +1457,35 @@ impl Figure {
                 n(bw),
                 n(bh)
             );
-            for (i, (name, color, line, dashed, mk)) in entries.iter().enumerate() {
-                let cy = y0 + 5.0 + row * (i as f64 + 0.5);
-                if *line {
-                    let dash = if *dashed {
-                        r#" stroke-dasharray="7 4""#
-                    } else {
-                        ""
-                    };
-                    let _ = writeln!(
-                        out,
-                        r#"<line x1="{0}" y1="{2}" x2="{1}" y2="{2}" stroke="{3}" stroke-width="2"{dash}/>"#,
-                        n(x0 + 10.0),
-                        n(x0 + 40.0),
-                        n(cy),
-                        color.hex()
-                    );
-                }
-                if let Some(shape) = mk {
-                    let mut g = String::new();
-                    marker(&mut g, *shape, x0 + 25.0, cy, 3.8);
-                    let _ = writeln!(
-                        out,
-                        r#"<g fill="{}" stroke="white" stroke-width="0.8">{g}</g>"#,
-                        color.hex()
-                    );
-                }
-                text(
-                    out,
-                    x0 + 48.0,
-                    cy + LEGEND_FONT * 0.35,
-                    LEGEND_FONT,
-                    "start",
-                    name,
-                    "",
-                );
+            for (i, e) in entries.iter().enumerate() {
+                draw_entry(out, x0, y0 + 5.0 + row * (i as f64 + 0.5), e);
             }
         }
-        Ok(())
+        Ok(hides)
     }
+}
+
+const LEGEND_ROW: f64 = LEGEND_FONT + 7.0;
+
+/// Width of one legend entry in a legend below the plot.
+fn below_entry_width(name: &str) -> f64 {
+    48.0 + text_width(name, LEGEND_FONT) + 16.0
+}
+
+/// Legend entries below a plot of width `w`, greedily wrapped into rows.
+fn below_rows(names: &[&str], w: f64) -> Vec<Vec<usize>> {
+    let mut rows: Vec<Vec<usize>> = Vec::new();
+    let mut width = f64::INFINITY;
+    for (i, name) in names.iter().enumerate() {
+        let ew = below_entry_width(name);
+        if width + ew > w - 20.0 {
+            rows.push(Vec::new());
+            width = 0.0;
+        }
+        rows.last_mut().expect("a row").push(i);
+        width += ew;
+    }
+    rows
 }
 
 fn block(occupied: &mut Vec<(f64, f64)>, x0: f64, y0: f64, x1: f64, y1: f64) {
@@ -1723,7 +1839,12 @@ impl Grid {
         // one left and one right margin per column, so the plot areas line up
         let mut margins = vec![(0.0f64, 0.0f64); self.cols];
         for (i, p) in panels.iter().enumerate() {
-            let fr = p.layout(self.panel_width, self.panel_height, None)?;
+            let fr = p.layout(
+                self.panel_width,
+                self.panel_height,
+                None,
+                p.legend == LegendPosition::Below,
+            )?;
             let m = &mut margins[i % self.cols];
             m.0 = m.0.max(fr.left);
             m.1 = m.1.max(self.panel_width - fr.left - fr.width);
@@ -1748,7 +1869,7 @@ impl Grid {
                 n(c as f64 * self.panel_width),
                 n(th + r as f64 * self.panel_height)
             );
-            p.render(
+            p.render_auto(
                 &mut out,
                 self.panel_width,
                 self.panel_height,
