@@ -720,7 +720,11 @@ fn contour_iso_lines_of_a_linear_field_are_straight() {
     // band fills: one colour per band, colour bar label, trial label escaped
     let fills: HashSet<&str> = els
         .iter()
-        .filter(|e| e.name == "path" && e.attr("stroke-width") == Some("0.6"))
+        .filter(|e| {
+            e.name == "path"
+                && e.attr("stroke-width") == Some("1")
+                && e.attr("fill") != Some("none")
+        })
         .map(|e| e.attr("fill").unwrap())
         .collect();
     assert_eq!(fills.len(), levels.len() - 1);

@@ -1893,7 +1893,9 @@ impl Grid {
 /// Each grid cell is split into four triangles about its centre (centre value: the mean of
 /// the corners); z is linear on each triangle, so the band polygons (the triangle clipped
 /// by `lo ≤ z ≤ hi`) and the iso-line segments (marching triangles) are exact for that
-/// interpolant and agree with each other.
+/// interpolant and agree with each other. Runs of cells wholly inside one band are merged
+/// along rows, and the fills carry a 1 px stroke of their own colour so that anti-aliasing
+/// renderers (Chromium) show no seams between neighbouring polygons.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContourPlot {
     title: String,
@@ -2068,24 +2070,43 @@ impl ContourPlot {
         let band_color = |b: usize| viridis((b as f64 + 0.5) / nb as f64);
         let mut bands = vec![String::new(); nb];
         let mut iso = String::new();
+        // a run of whole cells of one band along a row, drawn as one quad: (band, first i)
+        let mut run: Option<(usize, usize)> = None;
+        let flush =
+            |run: &mut Option<(usize, usize)>, bands: &mut Vec<String>, j: usize, i1: usize| {
+                if let Some((b, i0)) = run.take() {
+                    polygon(
+                        &mut bands[b],
+                        &[px(i0, j), px(i1, j), px(i1, j + 1), px(i0, j + 1)],
+                    );
+                }
+            };
         for j in 0..ny - 1 {
             for i in 0..nx - 1 {
                 let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
                 let zc: Vec<f64> = c.iter().map(|&(a, b)| self.z[b * nx + a]).collect();
                 if zc.iter().any(|v| !v.is_finite()) {
+                    flush(&mut run, &mut bands, j, i);
                     continue;
                 }
                 let pc: Vec<(f64, f64)> = c.iter().map(|&(a, b)| px(a, b)).collect();
                 let zmin = zc.iter().copied().fold(f64::INFINITY, f64::min);
                 let zmax = zc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                // whole cell in one band: one quad
+                // whole cell in one band: extend the run
                 let b0 = band_of(&levels, zmin);
                 if let Some(b) = b0
                     && band_of(&levels, zmax) == Some(b)
                 {
-                    polygon(&mut bands[b], &pc);
+                    match run {
+                        Some((rb, _)) if rb == b => {}
+                        _ => {
+                            flush(&mut run, &mut bands, j, i);
+                            run = Some((b, i));
+                        }
+                    }
                     continue;
                 }
+                flush(&mut run, &mut bands, j, i);
                 let centre = (
                     pc.iter().map(|p| p.0).sum::<f64>() / 4.0,
                     pc.iter().map(|p| p.1).sum::<f64>() / 4.0,
@@ -2115,6 +2136,7 @@ impl ContourPlot {
                     }
                 }
             }
+            flush(&mut run, &mut bands, j, nx - 1);
         }
         let clip = "c0-clip";
         let _ = writeln!(
@@ -2133,7 +2155,7 @@ impl ContourPlot {
             let c = band_color(b).hex();
             let _ = writeln!(
                 out,
-                r#"<path d="{d}" fill="{c}" stroke="{c}" stroke-width="0.6" stroke-linejoin="round"/>"#
+                r#"<path d="{d}" fill="{c}" stroke="{c}" stroke-width="1" stroke-linejoin="round"/>"#
             );
         }
         if !iso.is_empty() {
