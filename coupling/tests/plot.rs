@@ -914,3 +914,41 @@ fn legend_moves_below_when_every_inside_place_hides_data() {
     let (_, ly) = legend_rect(&svg_ok(&f.to_svg().unwrap()));
     assert!(ly > fr.top + fr.height);
 }
+
+#[test]
+fn numbers_for_labels_are_short() {
+    use coupling::report::plot::format_number;
+    assert_eq!(format_number(0.1 + 0.2, 3), "0.3");
+    assert_eq!(format_number(2.4321, 3), "2.43");
+    assert_eq!(format_number(14.5e-3, 3), "0.0145");
+    assert_eq!(format_number(1.23e-5, 3), "1.23e-5");
+    assert_eq!(format_number(1200.0, 4), "1200");
+    assert_eq!(format_number(2.5e6, 3), "2.5e6");
+    assert_eq!(format_number(-0.5, 2), "-0.5");
+    assert_eq!(format_number(0.0, 3), "0");
+}
+
+#[test]
+fn series_take_the_okabe_ito_palette_in_order() {
+    use coupling::report::plot::{Color, PALETTE};
+    let mut f = Figure::new("");
+    for k in 0..10 {
+        f = f.series(Series::line(
+            format!("s{k}"),
+            vec![0.0, 1.0],
+            vec![k as f64, k as f64],
+        ));
+    }
+    f = f.series(Series::line("fixed", vec![0.0, 1.0], vec![0.5, 0.5]).color(Color(1, 2, 3)));
+    let els = svg_ok(&f.to_svg().unwrap());
+    let strokes: Vec<&str> = data_paths(&els)
+        .iter()
+        .map(|e| e.attr("stroke").unwrap())
+        .collect();
+    assert_eq!(strokes.len(), 11);
+    for (k, s) in strokes[..10].iter().enumerate() {
+        assert_eq!(*s, PALETTE[k % 8].hex());
+    }
+    assert_eq!(strokes[10], "#010203");
+    assert_eq!(PALETTE[0].hex(), "#0072b2");
+}
