@@ -4,16 +4,12 @@
 
 use std::process::ExitCode;
 
+pub mod couple;
 pub mod fem;
 mod output;
 
+pub use couple::couple_main;
 pub use fem::fem_main;
-
-/// Entry point of the `couple` binary (the coupled analyses arrive with `couple run`).
-pub fn couple_main() -> ExitCode {
-    eprintln!("couple: not implemented yet; see the README for what `fem` can do today");
-    ExitCode::from(2)
-}
 
 /// Print an error and its chain of causes to stderr, ripgrep style, and return the exit
 /// code for a failed run.

@@ -298,7 +298,9 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
         .unwrap_or_else(default_transient);
     let transient = if wanted(machine, opts, Analysis::Transient) {
         Some(stage(p, &mut timing, "spin-up transient", true, || {
-            transient::run(machine, model, &tr_opts, &Design::default(), false, &|f| p.set(f))
+            transient::run(machine, model, &tr_opts, &Design::default(), false, &|f| {
+                p.set(f)
+            })
         })?)
     } else {
         None
@@ -322,7 +324,11 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
                 &mut timing,
                 "rigid cabinet: spin-up",
                 true,
-                || transient::run(machine, rm, &tr_opts, &Design::default(), false, &|f| p.set(f)),
+                || {
+                    transient::run(machine, rm, &tr_opts, &Design::default(), false, &|f| {
+                        p.set(f)
+                    })
+                },
             )?)
         } else {
             None

@@ -35,6 +35,10 @@ pub struct TransientResult {
     pub speed_rpm: Vec<f64>,
     /// Channel names and units (as [`MachineSystem::channels`]).
     pub channels: Vec<(String, &'static str)>,
+    /// Index range of the spring channels.
+    pub springs: std::ops::Range<usize>,
+    /// Index range of the damper channels.
+    pub dampers: std::ops::Range<usize>,
     /// Dynamic values per channel (value minus its static-equilibrium value).
     pub values: Vec<Vec<f64>>,
     /// Static-equilibrium value per channel (spring preloads, the sag).
@@ -200,6 +204,8 @@ pub fn run(
             .cloned()
             .zip(ch.units.iter().copied())
             .collect(),
+        springs: ch.springs.clone(),
+        dampers: ch.dampers.clone(),
         times: every(&fine),
         speed_rpm: every(&fine_rpm),
         values: values.iter().map(|v| every(v)).collect(),
