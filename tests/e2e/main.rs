@@ -1,6 +1,7 @@
 //! End-to-end tests of the `fem` and `couple` binaries: exit codes, what they print and
 //! what they write.
 
+mod couple;
 mod mesh_info;
 mod modal;
 mod reduce;
