@@ -12,6 +12,7 @@ pub mod error;
 pub mod machine;
 pub mod report;
 pub mod run;
+pub mod study;
 pub mod system;
 pub mod units;
 

@@ -1,0 +1,25 @@
+//! Pareto set (non-dominated filter) of objective vectors, all objectives minimised.
+//!
+//! `a` dominates `b` when `aⱼ ≤ bⱼ` for every objective and `aⱼ < bⱼ` for at least one
+//! (Deb, *Multi-Objective Optimization using Evolutionary Algorithms*, 2001, Def. 2.5).
+
+/// Whether `a` dominates `b` (minimisation). Vectors of different lengths never dominate.
+pub fn dominates(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(a, b)| a <= b)
+        && a.iter().zip(b).any(|(a, b)| a < b)
+}
+
+/// Indices (ascending) of the non-dominated vectors among `objectives`. Equal vectors do not
+/// dominate each other, so duplicates of a Pareto point are all kept. A vector with a NaN
+/// is neither dominated through its NaN components nor dominating. `O(n² m)`.
+pub fn pareto_front(objectives: &[Vec<f64>]) -> Vec<usize> {
+    (0..objectives.len())
+        .filter(|&i| {
+            !objectives
+                .iter()
+                .enumerate()
+                .any(|(j, o)| j != i && dominates(o, &objectives[i]))
+        })
+        .collect()
+}
