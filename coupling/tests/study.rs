@@ -717,3 +717,23 @@ fn pareto_front_of_a_hand_built_set() {
     assert_eq!(pareto_front(&four), vec![0, 1, 2, 3, 5]);
     assert!(pareto_front(&[]).is_empty());
 }
+
+#[test]
+fn pareto_set_merges_repeated_points() {
+    let e = |x: f64, o: [f64; 2]| Evaluation {
+        x: vec![x],
+        objectives: o.to_vec(),
+    };
+    let all = [
+        e(0.0, [1.0, 3.0]),
+        e(1.0, [2.0, 2.0]),
+        e(0.0, [1.0, 3.0]),
+        e(2.0, [2.5, 2.5]),
+        e(3.0, [3.0, 1.0]),
+    ];
+    let set = pareto_set(&all);
+    assert_eq!(
+        set.iter().map(|e| e.x[0]).collect::<Vec<_>>(),
+        vec![0.0, 1.0, 3.0]
+    );
+}

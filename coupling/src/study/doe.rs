@@ -176,9 +176,9 @@ pub fn latin_hypercube<E>(
         for i in 0..vars.len() {
             let mut perm: Vec<usize> = (0..trials).collect();
             rng.shuffle(&mut perm);
-            for (t, &stratum) in perm.iter().enumerate() {
+            for (p, &stratum) in pts.iter_mut().zip(&perm) {
                 // coded in [−1, 1]: stratum of width 2/n
-                pts[t][i] = -1.0 + 2.0 * (stratum as f64 + rng.next_f64()) / n;
+                p[i] = -1.0 + 2.0 * (stratum as f64 + rng.next_f64()) / n;
             }
         }
         let d = min_distance(&pts);

@@ -46,7 +46,7 @@ pub use optimize::{
     Convergence, Goal, NelderMeadOptions, OptimumReport, ScoredEvaluation, best_trial, merit,
     optimize,
 };
-pub use pareto::{dominates, pareto_front};
+pub use pareto::{dominates, pareto_front, pareto_set};
 pub use rng::SplitMix64;
 pub use surface::{QuadraticSurface, SurfaceError, Term, fit_surfaces, quadratic_terms};
 

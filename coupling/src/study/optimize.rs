@@ -398,7 +398,7 @@ where
         progress,
     };
     let u0 = project(coded(vars, start));
-    ev.eval(&[u0.clone()])?;
+    ev.eval(std::slice::from_ref(&u0))?;
     let start_eval = ev.history[0].clone();
 
     let fresh = |centre: &[f64]| -> Vec<Vec<f64>> {
@@ -468,23 +468,23 @@ where
         }
         let worst = simplex[n].clone();
         let xr = along(&c, &worst, -rho);
-        let fr = ev.eval(&[xr.clone()])?[0];
+        let fr = ev.eval(std::slice::from_ref(&xr))?[0];
         let mut accept = None;
         if fs[0] <= fr && fr < fs[n - 1] {
             accept = Some((xr, fr));
         } else if fr < fs[0] {
             let xe = along(&c, &worst, -rho * chi);
-            let fe = ev.eval(&[xe.clone()])?[0];
+            let fe = ev.eval(std::slice::from_ref(&xe))?[0];
             accept = Some(if fe < fr { (xe, fe) } else { (xr, fr) });
         } else if fr < fs[n] {
             let xoc = along(&c, &xr, gamma);
-            let foc = ev.eval(&[xoc.clone()])?[0];
+            let foc = ev.eval(std::slice::from_ref(&xoc))?[0];
             if foc <= fr {
                 accept = Some((xoc, foc));
             }
         } else {
             let xic = along(&c, &worst, gamma);
-            let fic = ev.eval(&[xic.clone()])?[0];
+            let fic = ev.eval(std::slice::from_ref(&xic))?[0];
             if fic < fs[n] {
                 accept = Some((xic, fic));
             }

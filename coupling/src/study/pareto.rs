@@ -23,3 +23,19 @@ pub fn pareto_front(objectives: &[Vec<f64>]) -> Vec<usize> {
         })
         .collect()
 }
+
+/// The non-dominated evaluations among `evaluations` (e.g. everything a design study, a DOE
+/// and an optimisation evaluated), in first-seen order, each design point once (points equal
+/// bit for bit are merged, keeping the first).
+pub fn pareto_set(evaluations: &[super::Evaluation]) -> Vec<super::Evaluation> {
+    let mut seen = std::collections::HashSet::new();
+    let unique: Vec<&super::Evaluation> = evaluations
+        .iter()
+        .filter(|e| seen.insert(e.x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>()))
+        .collect();
+    let objectives: Vec<Vec<f64>> = unique.iter().map(|e| e.objectives.clone()).collect();
+    pareto_front(&objectives)
+        .into_iter()
+        .map(|i| unique[i].clone())
+        .collect()
+}

@@ -147,7 +147,10 @@ impl QuadraticSurface {
         {
             return Err(SurfaceError::Input("non-finite point or value".into()));
         }
-        if vars.iter().any(|v| !(v.upper > v.lower)) {
+        if vars
+            .iter()
+            .any(|v| v.upper.partial_cmp(&v.lower) != Some(std::cmp::Ordering::Greater))
+        {
             return Err(SurfaceError::Input("a variable has upper <= lower".into()));
         }
         let terms = quadratic_terms(k);
