@@ -430,6 +430,39 @@ fn surface_reproduces_an_exact_quadratic() {
     }
 }
 
+/// Three variables exercise the interaction ordering (x₀x₁, x₀x₂, x₁x₂) and the expansion
+/// to natural units with non-symmetric bounds.
+#[test]
+fn surface_in_three_variables_recovers_natural_coefficients() {
+    let vars = [
+        dv1(),
+        DesignVariable::new("c", 150.0, 112.5, 150.0),
+        DesignVariable::new("angle", 0.1, -0.2, 0.3),
+    ];
+    // terms: 1, v0, v1, v2, v0², v1², v2², v0v1, v0v2, v1v2
+    let a = [1.0, 2e-4, -0.03, 0.7, 1e-8, 2e-4, -1.5, 3e-6, -4e-4, 0.02];
+    let terms = quadratic_terms(3);
+    assert_eq!(
+        terms[7..],
+        [
+            Term::Interaction(0, 1),
+            Term::Interaction(0, 2),
+            Term::Interaction(1, 2)
+        ]
+    );
+    let g = |v: &[f64]| -> f64 { terms.iter().zip(&a).map(|(t, a)| a * t.eval(v)).sum() };
+    let pts = full_factorial::<Infallible>(&vars, 3).unwrap();
+    assert_eq!(pts.len(), 27);
+    let y: Vec<f64> = pts.iter().map(|p| g(p)).collect();
+    let s = QuadraticSurface::fit(&vars, &pts, &y).unwrap();
+    assert!((s.r_squared - 1.0).abs() < 1e-12);
+    for (fit, exact) in s.natural_coefficients.iter().zip(a) {
+        assert!(close(*fit, exact, 1e-7, 1e-13), "{fit} vs {exact}");
+    }
+    let mid = [6000.0, 120.0, 0.05];
+    assert!(close(s.predict(&mid), g(&mid), 1e-11, 1e-12));
+}
+
 #[test]
 fn surface_with_noise_states_its_own_r_squared() {
     let vars = [dv1(), dv2()];
