@@ -560,6 +560,13 @@ fn within(vars: &[DesignVariable], x: &[f64]) -> bool {
         .all(|(v, x)| *x >= v.lower && *x <= v.upper)
 }
 
+fn short_budget() -> NelderMeadOptions {
+    NelderMeadOptions {
+        max_evaluations: 6,
+        ..NelderMeadOptions::default()
+    }
+}
+
 fn tight() -> NelderMeadOptions {
     NelderMeadOptions {
         max_evaluations: 3000,
@@ -698,6 +705,13 @@ fn optimum_from_the_best_doe_trial_is_no_worse_and_within_bounds() {
         "the optimum improves on the DOE"
     );
     assert_eq!(r.start.merit, best_merit);
+    assert_eq!(
+        r.start.evaluation.x, doe.trials[best].values,
+        "start evaluated exactly"
+    );
+    let odd = [5625.1, 112.3];
+    let ro = optimize(&vars, &f, &goal, &odd, &short_budget(), &silent).unwrap();
+    assert_eq!(ro.start.evaluation.x, odd.to_vec());
     assert!(seen.load(Ordering::Relaxed) > 0);
     // a tiny budget stops early and is still no worse than the start
     let short = NelderMeadOptions {

@@ -32,7 +32,7 @@ use super::{DesignVariable, StudyError, validate_all};
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Goal {
-    /// `Σⱼ wⱼ OBⱼ / scaleⱼ`.
+    /// `Σⱼ wⱼ OBⱼ / |scaleⱼ|`.
     WeightedSum {
         /// Weights `wⱼ` (finite; zero drops an objective).
         weights: Vec<f64>,
@@ -144,7 +144,7 @@ pub fn merit(goal: &Goal, objectives: &[f64]) -> (f64, f64) {
                 .iter()
                 .zip(scale)
                 .zip(objectives)
-                .map(|((w, s), o)| w * o / s)
+                .map(|((w, s), o)| w * o / s.abs())
                 .sum(),
             0.0,
         ),
@@ -290,6 +290,9 @@ struct Evaluator<'a, F> {
     history: Vec<ScoredEvaluation>,
     budget: usize,
     progress: &'a (dyn Fn(usize, usize) + Sync),
+    /// The start's coded point and its exact natural value (so the start is evaluated at
+    /// the caller's point, not at a rounded round trip through coded units).
+    pin: (Vec<f64>, Vec<f64>),
 }
 
 impl<F> Evaluator<'_, F> {
@@ -300,7 +303,16 @@ impl<F> Evaluator<'_, F> {
         O: Into<Vec<f64>>,
         E: Send,
     {
-        let xs: Vec<Vec<f64>> = us.iter().map(|u| natural(self.vars, u)).collect();
+        let xs: Vec<Vec<f64>> = us
+            .iter()
+            .map(|u| {
+                if *u == self.pin.0 {
+                    self.pin.1.clone()
+                } else {
+                    natural(self.vars, u)
+                }
+            })
+            .collect();
         let key = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
         let mut new: Vec<Vec<f64>> = Vec::new();
         for x in &xs {
@@ -345,7 +357,7 @@ fn along(a: &[f64], b: &[f64], t: f64) -> Vec<f64> {
 
 /// Minimise `goal`'s merit of the model `f` within the variables' bounds by the bounded
 /// Nelder–Mead search (module docs), from `start` (SI; e.g. the best DOE trial, see
-/// [`best_trial`]; projected onto the bounds). `progress(evaluations, max_evaluations)`.
+/// [`best_trial`]; clamped to the bounds, and evaluated at exactly that point). `progress(evaluations, max_evaluations)`.
 ///
 /// # Errors
 /// Invalid variables, goal or options; `start` of the wrong length; any model error.
@@ -372,6 +384,12 @@ where
             got: start.len(),
         });
     }
+    if start.iter().any(|x| !x.is_finite()) {
+        return Err(StudyError::InvalidOption {
+            option: "start",
+            reason: format!("start point {start:?} is not finite"),
+        });
+    }
     let o = options;
     if o.max_evaluations < n + 2
         || !(o.x_tol > 0.0 && o.f_tol >= 0.0 && o.initial_step > 0.0 && o.initial_step <= 1.0)
@@ -388,6 +406,12 @@ where
     let gamma = (0.75 - 0.5 / nf).max(0.5);
     let sigma = (1.0 - 1.0 / nf).max(0.5);
 
+    let x0: Vec<f64> = vars
+        .iter()
+        .zip(start)
+        .map(|(v, x)| x.clamp(v.lower, v.upper))
+        .collect();
+    let u0 = project(coded(vars, &x0));
     let mut ev = Evaluator {
         vars,
         f,
@@ -396,8 +420,8 @@ where
         history: Vec::new(),
         budget: o.max_evaluations,
         progress,
+        pin: (u0.clone(), x0),
     };
-    let u0 = project(coded(vars, start));
     ev.eval(std::slice::from_ref(&u0))?;
     let start_eval = ev.history[0].clone();
 
