@@ -142,8 +142,15 @@ fn check_groups(machine: &Machine, m: &MeshCabinet, mesh: &fem::mesh::Mesh) -> R
     Ok(())
 }
 
-/// Reduce the mesh cabinet (no cache).
-fn reduce_mesh(machine: &Machine, m: &MeshCabinet, mesh_bytes: &[u8]) -> Result<ReducedBody> {
+/// The shell model of a mesh cabinet and its interface points, groups checked.
+///
+/// # Errors
+/// Mesh errors, missing groups (naming field and line), model errors.
+pub fn shell_model(
+    machine: &Machine,
+    m: &MeshCabinet,
+    mesh_bytes: &[u8],
+) -> Result<(fem::model::ShellModel, Vec<InterfacePoint>)> {
     let file = m.mesh.display().to_string();
     let (mesh, _) = fem::io::msh::parse_msh(mesh_bytes, &file)?;
     check_groups(machine, m, &mesh)?;
@@ -175,6 +182,13 @@ fn reduce_mesh(machine: &Machine, m: &MeshCabinet, mesh_bytes: &[u8]) -> Result<
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    Ok((model, interface))
+}
+
+/// Reduce the mesh cabinet (no cache).
+fn reduce_mesh(machine: &Machine, m: &MeshCabinet, mesh_bytes: &[u8]) -> Result<ReducedBody> {
+    let file = m.mesh.display().to_string();
+    let (model, interface) = shell_model(machine, m, mesh_bytes)?;
     let opts = ReduceOptions {
         interface,
         ground: m.ground.clone(),

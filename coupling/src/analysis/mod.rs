@@ -4,6 +4,7 @@
 //! flexible or rigid.
 
 pub mod frf;
+pub mod hotspots;
 pub mod modes;
 pub mod transient;
 

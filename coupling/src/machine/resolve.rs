@@ -1124,6 +1124,15 @@ impl Cx<'_> {
             transient,
             rigid_comparison: a.and_then(|a| a.rigid_comparison).unwrap_or(true),
             shapes_vtk: a.and_then(|a| a.shapes).unwrap_or(true),
+            hot_spots: Some(HotSpotsAnalysis {
+                count: 15,
+                separation: 0.05,
+                verify: true,
+            }),
+            design_variables: default_design_variables(springs, dampers),
+            design_study: None,
+            doe: None,
+            optimisation: None,
         })
     }
 
@@ -1308,4 +1317,37 @@ fn missing_name(written: &str, name: &str, what: &str, table: &str, names: &[&st
         })
         .unwrap_or_else(|| format!("; add it to {table} or use one of those"));
     format!("\"{written}\": there is no {what} named '{name}'; {list}{hint}")
+}
+
+/// DV1 = spring stiffness, DV2 = damper damping (the reference study's), each ±50 % of the
+/// first element's value; only those the machine has.
+pub(crate) fn default_design_variables(
+    springs: &[SpringSpec],
+    dampers: &[DamperSpec],
+) -> Vec<DesignVariableSpec> {
+    let mut v = vec![];
+    if let Some(s) = springs.first() {
+        v.push(DesignVariableSpec {
+            name: "DV1".into(),
+            parameter: DesignParameter::SpringStiffness,
+            nominal: s.stiffness,
+            lower: 0.5 * s.stiffness,
+            upper: 1.5 * s.stiffness,
+        });
+    }
+    let c = dampers.iter().find_map(|d| match d.law {
+        DamperLaw::Viscous { damping } => Some(damping),
+        DamperLaw::Friction { damping, .. } if damping > 0.0 => Some(damping),
+        _ => None,
+    });
+    if let Some(c) = c {
+        v.push(DesignVariableSpec {
+            name: format!("DV{}", v.len() + 1),
+            parameter: DesignParameter::DamperDamping,
+            nominal: c,
+            lower: 0.5 * c,
+            upper: 1.5 * c,
+        });
+    }
+    v
 }

@@ -270,6 +270,124 @@ pub struct Analyses {
     pub rigid_comparison: bool,
     /// `analyses.shapes = true|false`: VTK of the cabinet's retained shapes (default true).
     pub shapes_vtk: bool,
+    /// `[analyses.hot_spots]`: durability hot spots over the spin-up (default on when the
+    /// body has stress modes and the transient runs).
+    pub hot_spots: Option<HotSpotsAnalysis>,
+    /// `[[analyses.design_variable]]`: the design variables of the studies (default DV1 =
+    /// spring stiffness, DV2 = damper damping, each ±50 % of nominal).
+    pub design_variables: Vec<DesignVariableSpec>,
+    /// `[analyses.design_study]`: one-at-a-time study with sensitivities (default off; run
+    /// it with the table or `--only design_study`).
+    pub design_study: Option<DesignStudyAnalysis>,
+    /// `[analyses.doe]`: design of experiments with response surfaces (default off).
+    pub doe: Option<DoeAnalysis>,
+    /// `[analyses.optimisation]`: optimisation on the true model (default off).
+    pub optimisation: Option<OptimisationAnalysis>,
+}
+
+/// Hot-spot search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HotSpotsAnalysis {
+    /// `count` (default 15).
+    pub count: usize,
+    /// `separation` (m, default 50 mm): minimum distance between hot spots.
+    pub separation: f64,
+    /// `verify` (default true): check the top hot spot against a full finite-element static
+    /// solve for the interface loads at its peak instant.
+    pub verify: bool,
+}
+
+/// What a design variable changes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DesignParameter {
+    /// `"spring.stiffness"`: every spring (N/m).
+    SpringStiffness,
+    /// `"damper.damping"`: every damper's viscous coefficient (N·s/m).
+    DamperDamping,
+    /// `"unbalance.mass"`: every unbalance mass (kg).
+    UnbalanceMass,
+    /// `"tub.mass"`: the tub's mass (kg; inertia scaled with it).
+    TubMass,
+}
+
+/// A design variable (`[[analyses.design_variable]]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignVariableSpec {
+    /// `name` (default `DV1`, `DV2`, ...).
+    pub name: String,
+    /// `parameter`.
+    pub parameter: DesignParameter,
+    /// The machine's own value (SI): the first spring's stiffness, etc.
+    pub nominal: f64,
+    /// `lower` (default 50 % of nominal; a value with a unit or a percentage of nominal).
+    pub lower: f64,
+    /// `upper` (default 150 % of nominal).
+    pub upper: f64,
+}
+
+/// One-at-a-time design study.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesignStudyAnalysis {
+    /// `levels` (default 5, odd so that the nominal is one of them when the range is
+    /// symmetric).
+    pub levels: usize,
+    /// `half_step_check` (default true): central differences at half the step with their
+    /// Richardson error.
+    pub half_step_check: bool,
+}
+
+/// A DOE plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DoePlan {
+    /// `design = "full_factorial"`, `levels` per variable (default 3).
+    FullFactorial {
+        /// Levels per variable.
+        levels: usize,
+    },
+    /// `design = "latin_hypercube"`, `trials`, `seed` (default 1).
+    LatinHypercube {
+        /// Trials.
+        trials: usize,
+        /// Seed.
+        seed: u64,
+    },
+    /// `design = "central_composite"` (face-centred).
+    CentralComposite,
+}
+
+/// Design of experiments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DoeAnalysis {
+    /// The plan (default full factorial 3 levels).
+    pub plan: DoePlan,
+}
+
+/// What the optimiser minimises.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OptimisationGoal {
+    /// `goal = "weighted_sum"`, `weights = [w1, w2, w3, w4]` (default all 1) on OB1–OB4
+    /// each divided by its nominal value.
+    WeightedSum {
+        /// Weights of OB1–OB4.
+        weights: [f64; 4],
+    },
+    /// `goal = "constrained"`, `objective = "ob3"`, `limits = { ob1 = "8 mm", ... }`:
+    /// minimise one objective with upper limits on others (SI values).
+    Constrained {
+        /// Index 0–3 of the objective minimised.
+        objective: usize,
+        /// Upper limits of OB1–OB4 (`None`: free).
+        limits: [Option<f64>; 4],
+    },
+}
+
+/// Optimisation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimisationAnalysis {
+    /// `goal` (default weighted sum, all weights 1).
+    pub goal: OptimisationGoal,
+    /// `max_evaluations` (default 60).
+    pub max_evaluations: usize,
 }
 
 /// System modes.

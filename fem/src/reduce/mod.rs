@@ -17,6 +17,7 @@ pub mod body;
 pub mod craig_bampton;
 pub mod damping;
 pub mod spider;
+pub mod statics;
 pub mod stress_modes;
 
 use serde::{Deserialize, Serialize};
@@ -25,6 +26,7 @@ pub use body::{BodyError, FORMAT_VERSION, MAGIC, MeshSource, ReducedBody, fnv1a6
 pub use craig_bampton::{CraigBampton, ReduceInfo, craig_bampton, reduce};
 pub use damping::{Damping, adams_default_ratio, damping_ratios};
 pub use spider::{InterfaceSystem, ResolvedPoint};
+pub use statics::interface_static_response;
 pub use stress_modes::stress_modes;
 
 use crate::constraint::Fix;

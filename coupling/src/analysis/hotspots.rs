@@ -1,0 +1,315 @@
+//! Durability hot spots (ADAMS/Durability's job): the von Mises stress of every cabinet
+//! element over the spin-up by modal superposition of the stress modes,
+//! `σ_e(t) = Σ_j q_j(t) S_ej` (top and bottom surface; von Mises after superposition, it is
+//! not linear), the top N elements separated by a radius, and the stress history at each.
+//!
+//! The superposition over every element and time is one dense product per block of times,
+//! `Σ = S Q` (S: 6·elements × modes, Q: modes × times), on the output grid; each element's
+//! peak is then refined on every integration step within ±3 output steps of its coarse peak.
+//! With 5 integration steps per output step the coarse grid alone can miss up to
+//! `1 − cos(π f Δt)` of a peak at the 20 Hz top speed (19 %), the refined one 0.8 %.
+//!
+//! The stresses are those of the interface loads (springs, dampers, bushings, static plus
+//! dynamic) on the cabinet standing at its feet; the cabinet's own weight is not in the
+//! multibody model and not in these stresses.
+
+use faer::Mat;
+use fem::mesh::Mesh;
+use fem::reduce::{InterfaceLocation, ReducedBody};
+use rayon::prelude::*;
+
+use super::transient::ModalHistory;
+
+/// Options of the hot-spot search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HotSpotOptions {
+    /// How many hot spots (default 15).
+    pub count: usize,
+    /// Minimum distance between hot-spot centroids (m, default 50 mm).
+    pub separation: f64,
+}
+
+impl Default for HotSpotOptions {
+    fn default() -> Self {
+        Self {
+            count: 15,
+            separation: 0.05,
+        }
+    }
+}
+
+/// One hot spot.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct HotSpot {
+    /// Rank (1 = highest peak).
+    pub rank: usize,
+    /// Mesh element tag.
+    pub element: u64,
+    /// Element centroid (m).
+    pub position: [f64; 3],
+    /// The surface group (panel) of the element.
+    pub panel: String,
+    /// Peak von Mises stress over the run (Pa).
+    pub von_mises_pa: f64,
+    /// `"top"` or `"bottom"` surface.
+    pub surface: &'static str,
+    /// Time of the peak (s).
+    pub time_s: f64,
+    /// Drum speed at the peak (rpm).
+    pub speed_rpm: f64,
+    /// The interface point whose spider (or node) the element touches, if any.
+    pub at_interface: Option<String>,
+}
+
+/// Result of the search.
+#[derive(Debug, Clone)]
+pub struct HotSpots {
+    /// Element tags, in stress-mode order.
+    pub element_tags: Vec<u64>,
+    /// Peak von Mises per element (Pa, max of both surfaces).
+    pub peak_pa: Vec<f64>,
+    /// Time of each element's peak (s).
+    pub peak_time_s: Vec<f64>,
+    /// The hot spots, highest first.
+    pub spots: Vec<HotSpot>,
+    /// Von Mises history of each hot spot at the output times (Pa), surface of its peak.
+    pub histories: Vec<Vec<f64>>,
+    /// Output times of the histories (s).
+    pub times: Vec<f64>,
+    /// Drum speed at the output times (rpm).
+    pub speed_rpm: Vec<f64>,
+}
+
+#[inline]
+fn vm(s: &[f64]) -> f64 {
+    (s[0] * s[0] - s[0] * s[1] + s[1] * s[1] + 3.0 * s[2] * s[2])
+        .max(0.0)
+        .sqrt()
+}
+
+/// Top and bottom von Mises of element `e` for modal coordinates `q`.
+fn element_vm(values: &[f32], ne: usize, e: usize, q: &[f64]) -> (f64, f64) {
+    let mut s = [0.0; 6];
+    for (j, qj) in q.iter().enumerate() {
+        let b = (j * ne + e) * 6;
+        for c in 0..6 {
+            s[c] += qj * f64::from(values[b + c]);
+        }
+    }
+    (vm(&s[..3]), vm(&s[3..]))
+}
+
+/// Element → surface-group name, and node indices of each interface point's patch.
+fn panels(mesh: &Mesh) -> Vec<String> {
+    let mut out = vec![String::new(); mesh.elements.len()];
+    for g in mesh.groups.iter().filter(|g| g.dim == 2) {
+        for &e in &g.elements {
+            let slot = &mut out[e as usize];
+            if slot.is_empty() {
+                *slot = g.label();
+            }
+        }
+    }
+    out
+}
+
+/// Find the hot spots of `body` over `history` (sampled every integration step;
+/// `every`-th sample = output step).
+///
+/// # Panics
+/// If the body has no stress modes or the history's mode count differs (callers check).
+pub fn hot_spots(
+    body: &ReducedBody,
+    mesh: &Mesh,
+    history: &ModalHistory,
+    every: usize,
+    opts: &HotSpotOptions,
+) -> HotSpots {
+    let sm = body
+        .stress_modes
+        .as_ref()
+        .expect("hot spots need stress modes");
+    let ne = sm.n_elements();
+    let nm = sm.n_modes;
+    assert_eq!(history.q.len(), nm, "modal history and stress modes agree");
+    let nt = history.times.len();
+    let coarse: Vec<usize> = (0..nt).step_by(every.max(1)).collect();
+    // S as a dense 6·ne × nm matrix (column j = stress mode j)
+    let s = Mat::<f64>::from_fn(6 * ne, nm, |r, j| f64::from(sm.values[j * 6 * ne + r]));
+    // coarse pass, blocks of times
+    const BLOCK: usize = 96;
+    let mut peak = vec![0.0f64; ne];
+    let mut peak_i = vec![0usize; ne];
+    for chunk in coarse.chunks(BLOCK) {
+        let q = Mat::<f64>::from_fn(nm, chunk.len(), |j, k| history.q[j][chunk[k]]);
+        let sig = &s * &q;
+        peak.par_iter_mut()
+            .zip(peak_i.par_iter_mut())
+            .enumerate()
+            .for_each(|(e, (p, pi))| {
+                for (k, &t) in chunk.iter().enumerate() {
+                    let col = sig.col(k);
+                    let a = [col[6 * e], col[6 * e + 1], col[6 * e + 2]];
+                    let b = [col[6 * e + 3], col[6 * e + 4], col[6 * e + 5]];
+                    let v = vm(&a).max(vm(&b));
+                    if v > *p {
+                        *p = v;
+                        *pi = t;
+                    }
+                }
+            });
+    }
+    // centroids and panels
+    let tag_index = {
+        let mut m = std::collections::HashMap::with_capacity(mesh.elements.len());
+        for (i, e) in mesh.elements.iter().enumerate() {
+            m.insert(e.tag, i);
+        }
+        m
+    };
+    let mesh_index: Vec<usize> = sm.element_tags.iter().map(|t| tag_index[t]).collect();
+    let centroid: Vec<[f64; 3]> = mesh_index
+        .iter()
+        .map(|&i| {
+            let c = mesh.element_centroid(&mesh.elements[i]);
+            [c.x, c.y, c.z]
+        })
+        .collect();
+    let dist = |a: &[f64; 3], b: &[f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let select = |peak: &[f64]| {
+        let mut order: Vec<usize> = (0..ne).collect();
+        order.sort_by(|&a, &b| peak[b].total_cmp(&peak[a]));
+        let mut chosen: Vec<usize> = vec![];
+        for e in order {
+            if chosen.len() >= opts.count {
+                break;
+            }
+            if chosen
+                .iter()
+                .all(|&c| dist(&centroid[c], &centroid[e]) >= opts.separation)
+            {
+                chosen.push(e);
+            }
+        }
+        chosen
+    };
+    // refine every element that could enter the top N: coarse peak ≥ 0.8 × the N-th
+    let first = select(&peak);
+    let threshold = first.last().map_or(0.0, |&e| 0.8 * peak[e]);
+    let window = 3 * every.max(1);
+    let refined: Vec<(usize, f64, usize, bool)> = (0..ne)
+        .into_par_iter()
+        .filter(|&e| peak[e] >= threshold)
+        .map(|e| {
+            let lo = peak_i[e].saturating_sub(window);
+            let hi = (peak_i[e] + window).min(nt - 1);
+            let mut best = (0.0, peak_i[e], true);
+            let mut q = vec![0.0; nm];
+            for t in lo..=hi {
+                for (j, qj) in q.iter_mut().enumerate() {
+                    *qj = history.q[j][t];
+                }
+                let (a, b) = element_vm(&sm.values, ne, e, &q);
+                if a.max(b) > best.0 {
+                    best = (a.max(b), t, a >= b);
+                }
+            }
+            (e, best.0, best.1, best.2)
+        })
+        .collect();
+    let mut top_surface = vec![true; ne];
+    for &(e, v, t, top) in &refined {
+        if v >= peak[e] {
+            peak[e] = v;
+            peak_i[e] = t;
+            top_surface[e] = top;
+        }
+    }
+    // surfaces of the unrefined elements
+    let chosen = select(&peak);
+    let panel = panels(mesh);
+    let near = interface_patches(body, mesh);
+    let mut spots = vec![];
+    let mut histories = vec![];
+    for (r, &e) in chosen.iter().enumerate() {
+        let mi = mesh_index[e];
+        let nodes = &mesh.elements[mi].nodes;
+        let at_interface = near
+            .iter()
+            .find(|(_, set)| nodes.iter().any(|n| set.contains(n)))
+            .map(|(name, _)| name.clone());
+        let mut q = vec![0.0; nm];
+        for (j, qj) in q.iter_mut().enumerate() {
+            *qj = history.q[j][peak_i[e]];
+        }
+        let (a, b) = element_vm(&sm.values, ne, e, &q);
+        let top = a >= b;
+        spots.push(HotSpot {
+            rank: r + 1,
+            element: sm.element_tags[e],
+            position: centroid[e],
+            panel: panel[mi].clone(),
+            von_mises_pa: peak[e],
+            surface: if top { "top" } else { "bottom" },
+            time_s: history.times[peak_i[e]],
+            speed_rpm: history.speed_rpm[peak_i[e]],
+            at_interface,
+        });
+        histories.push(
+            coarse
+                .iter()
+                .map(|&t| {
+                    for (j, qj) in q.iter_mut().enumerate() {
+                        *qj = history.q[j][t];
+                    }
+                    let (a, b) = element_vm(&sm.values, ne, e, &q);
+                    if top { a } else { b }
+                })
+                .collect(),
+        );
+    }
+    HotSpots {
+        element_tags: sm.element_tags.clone(),
+        peak_time_s: peak_i.iter().map(|&i| history.times[i]).collect(),
+        peak_pa: peak,
+        spots,
+        histories,
+        times: coarse.iter().map(|&t| history.times[t]).collect(),
+        speed_rpm: coarse.iter().map(|&t| history.speed_rpm[t]).collect(),
+    }
+}
+
+/// The mesh nodes of each interface point: its node, or every node within its spider
+/// radius (the rule the reduction used).
+pub fn interface_patches(
+    body: &ReducedBody,
+    mesh: &Mesh,
+) -> Vec<(String, std::collections::HashSet<u32>)> {
+    body.interface
+        .iter()
+        .map(|i| {
+            let set = match &i.location {
+                InterfaceLocation::Node { .. } => i
+                    .node_tag
+                    .and_then(|t| mesh.node_index(t))
+                    .into_iter()
+                    .collect(),
+                InterfaceLocation::Spider { position, radius } => mesh
+                    .nodes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| {
+                        let d = (p.x - position[0]).powi(2)
+                            + (p.y - position[1]).powi(2)
+                            + (p.z - position[2]).powi(2);
+                        d.sqrt() <= *radius
+                    })
+                    .map(|(n, _)| n as u32)
+                    .collect(),
+            };
+            (i.name.clone(), set)
+        })
+        .collect()
+}
