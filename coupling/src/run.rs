@@ -9,14 +9,21 @@ use serde_json::{Value, json};
 
 use crate::analysis::equilibrium;
 use crate::analysis::frf::{self, FrfResult, Peak};
+use crate::analysis::hotspots::{self, HotSpotOptions, HotSpots, StressCheck};
 use crate::analysis::modes::{SystemMode, system_modes};
+use crate::analysis::studies;
 use crate::analysis::transient::{self, Objectives, TransientResult};
 use crate::cabinet::{self, CabinetBody, Provenance};
 use crate::error::{Error, Result};
 use crate::machine::{
+    CabinetSource, DesignStudyAnalysis, DesignVariableSpec, DoeAnalysis, DoePlan, HotSpotsAnalysis,
+    OptimisationAnalysis, OptimisationGoal,
+};
+use crate::machine::{
     FrfAnalysis, Machine, MachineError, Sweep, SweepParameter, TransientAnalysis,
 };
 use crate::report::{Cell, OutputDir, Table, figures};
+use crate::study::{DesignStudy, DoeResult, Evaluation, OptimumReport, QuadraticSurface};
 use crate::system::{CabinetModel, Design, build};
 use fem::reduce::InterfaceLocation;
 
@@ -33,16 +40,28 @@ pub enum Analysis {
     Rigid,
     /// VTK of the cabinet's retained shapes.
     Shapes,
+    /// Durability hot spots over the spin-up.
+    HotSpots,
+    /// One-at-a-time design study with sensitivities.
+    DesignStudy,
+    /// Design of experiments with response surfaces.
+    Doe,
+    /// Optimisation on the true model, with the Pareto set.
+    Optimisation,
 }
 
 impl Analysis {
     /// All analyses, in run order.
-    pub const ALL: [Analysis; 5] = [
+    pub const ALL: [Analysis; 9] = [
         Analysis::Modes,
         Analysis::Frf,
         Analysis::Transient,
         Analysis::Rigid,
         Analysis::Shapes,
+        Analysis::HotSpots,
+        Analysis::DesignStudy,
+        Analysis::Doe,
+        Analysis::Optimisation,
     ];
 
     /// The name used on the command line and in reports.
@@ -53,6 +72,10 @@ impl Analysis {
             Analysis::Transient => "transient",
             Analysis::Rigid => "rigid",
             Analysis::Shapes => "shapes",
+            Analysis::HotSpots => "hot_spots",
+            Analysis::DesignStudy => "design_study",
+            Analysis::Doe => "doe",
+            Analysis::Optimisation => "optimisation",
         }
     }
 
@@ -108,6 +131,18 @@ pub struct Results {
     pub transient: Option<TransientResult>,
     /// Rigid-cabinet frequency response (nominal) and spin-up.
     pub rigid: Option<(Option<FrfResult>, Option<TransientResult>)>,
+    /// Hot spots, and the check of the highest against the full model.
+    pub hot_spots: Option<(HotSpots, Option<StressCheck>)>,
+    /// Design variables of the studies.
+    pub design_variables: Vec<DesignVariableSpec>,
+    /// One-at-a-time design study.
+    pub design_study: Option<DesignStudy>,
+    /// DOE and its response surfaces.
+    pub doe: Option<(DoeResult, Option<Vec<QuadraticSurface>>)>,
+    /// Optimisation, and the Pareto set over every evaluated design.
+    pub optimum: Option<OptimumReport>,
+    /// Non-dominated designs over every evaluated point (design study, DOE, optimiser).
+    pub pareto: Option<(Vec<Evaluation>, Vec<Evaluation>)>,
     /// Wall times per stage (s).
     pub timing: Vec<(String, f64)>,
     /// Notes for the report (linearisation used, skipped outputs).
@@ -134,6 +169,12 @@ fn wanted(machine: &Machine, opts: &RunOptions, a: Analysis) -> bool {
         Analysis::Transient => machine.analyses.transient.is_some(),
         Analysis::Rigid => machine.analyses.rigid_comparison && !machine.cabinet.rigid,
         Analysis::Shapes => machine.analyses.shapes_vtk,
+        Analysis::HotSpots => {
+            machine.analyses.hot_spots.is_some() && machine.analyses.transient.is_some()
+        }
+        Analysis::DesignStudy => machine.analyses.design_study.is_some(),
+        Analysis::Doe => machine.analyses.doe.is_some(),
+        Analysis::Optimisation => machine.analyses.optimisation.is_some(),
     };
     match &opts.only {
         Some(list) => list.contains(&a),
@@ -296,14 +337,70 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
         .transient
         .clone()
         .unwrap_or_else(default_transient);
-    let transient = if wanted(machine, opts, Analysis::Transient) {
+    let hot = wanted(machine, opts, Analysis::HotSpots)
+        && cab
+            .as_ref()
+            .is_some_and(|c| c.body.stress_modes.is_some() && !machine.cabinet.rigid);
+    if wanted(machine, opts, Analysis::HotSpots) && !hot {
+        notes.push(
+            "hot spots: skipped (they need a flexible cabinet reduced with stress modes)".into(),
+        );
+    }
+    let transient = if wanted(machine, opts, Analysis::Transient) || hot {
         Some(stage(p, &mut timing, "spin-up transient", true, || {
-            transient::run(machine, model, &tr_opts, &Design::default(), false, &|f| {
+            transient::run(machine, model, &tr_opts, &Design::default(), hot, &|f| {
                 p.set(f)
             })
         })?)
     } else {
         None
+    };
+    let hot_spots = match (&cab, &transient) {
+        (Some(c), Some(t)) if hot => {
+            let ha = machine.analyses.hot_spots.unwrap_or(HotSpotsAnalysis {
+                count: 15,
+                separation: 0.05,
+                verify: true,
+            });
+            match cabinet_mesh(machine, c) {
+                Some((_, bytes, mesh)) => {
+                    let history = t.modal.as_ref().expect("recorded");
+                    let dt = history.times[1] - history.times[0];
+                    let every = t
+                        .times
+                        .get(1)
+                        .map_or(1, |&d| ((d / dt).round() as usize).max(1));
+                    let hs = stage(p, &mut timing, "hot spots", false, || {
+                        Ok(hotspots::hot_spots(
+                            &c.body,
+                            &mesh,
+                            history,
+                            every,
+                            &HotSpotOptions {
+                                count: ha.count,
+                                separation: ha.separation,
+                            },
+                        ))
+                    })?;
+                    let check = match (&machine.cabinet.source, hs.spots.first(), ha.verify) {
+                        (CabinetSource::Mesh(mc), Some(spot), true) => Some(stage(
+                            p,
+                            &mut timing,
+                            "hot spots: full-model check",
+                            false,
+                            || hotspots::verify(machine, c, mc, &bytes, spot, &tr_opts),
+                        )?),
+                        _ => None,
+                    };
+                    Some((hs, check))
+                }
+                None => {
+                    notes.push("hot spots: the cabinet mesh is not available".into());
+                    None
+                }
+            }
+        }
+        _ => None,
     };
     let rigid = if wanted(machine, opts, Analysis::Rigid) && !machine.cabinet.rigid {
         let rm = CabinetModel::Rigid(&positions);
@@ -337,6 +434,90 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
     } else {
         None
     };
+    let dvs = machine.analyses.design_variables.clone();
+    let vars = studies::variables(&dvs);
+    let f = |x: &[f64]| studies::objectives(machine, model, &tr_opts, &dvs, x);
+    let study_err = |e: crate::study::StudyError<Error>| match e {
+        crate::study::StudyError::Model { source, .. } => source,
+        e => Error::Machine(MachineError {
+            file: machine.path.clone(),
+            location: machine.locate("analyses"),
+            field: Some("analyses".into()),
+            message: e.to_string(),
+        }),
+    };
+    let progress = |d: usize, n: usize| p.set(d as f64 / n.max(1) as f64);
+    let design_study = if wanted(machine, opts, Analysis::DesignStudy) && !vars.is_empty() {
+        let a = machine
+            .analyses
+            .design_study
+            .unwrap_or(DesignStudyAnalysis {
+                levels: 5,
+                half_step_check: true,
+            });
+        Some(stage(p, &mut timing, "design study", true, || {
+            studies::design_study(&f, &vars, a.levels, a.half_step_check, &progress)
+                .map_err(study_err)
+        })?)
+    } else {
+        None
+    };
+    let run_opt = wanted(machine, opts, Analysis::Optimisation);
+    let doe = if (wanted(machine, opts, Analysis::Doe) || run_opt) && !vars.is_empty() {
+        let a = machine.analyses.doe.unwrap_or(DoeAnalysis {
+            plan: DoePlan::FullFactorial { levels: 3 },
+        });
+        Some(stage(
+            p,
+            &mut timing,
+            "design of experiments",
+            true,
+            || studies::doe(&f, &vars, a.plan, &progress).map_err(study_err),
+        )?)
+    } else {
+        None
+    };
+    let optimum = if run_opt && !vars.is_empty() {
+        let a = machine
+            .analyses
+            .optimisation
+            .clone()
+            .unwrap_or(OptimisationAnalysis {
+                goal: OptimisationGoal::WeightedSum { weights: [1.0; 4] },
+                max_evaluations: 60,
+            });
+        let (d, _) = doe.as_ref().expect("the DOE runs before the optimiser");
+        let nominal: Vec<f64> = match &design_study {
+            Some(s) => s.nominal.objectives.clone(),
+            None => f(&crate::study::nominal_point(&vars))?.to_vec(),
+        };
+        let goal = studies::goal(&a.goal, &nominal);
+        let best = crate::study::best_trial::<Error>(&goal, &d.objectives()).map_err(study_err)?;
+        let start = d.trials[best].values.clone();
+        Some(stage(p, &mut timing, "optimisation", true, || {
+            studies::optimise(&f, &vars, &goal, &start, a.max_evaluations, &progress)
+                .map_err(study_err)
+        })?)
+    } else {
+        None
+    };
+    let pareto = (design_study.is_some() || doe.is_some() || optimum.is_some()).then(|| {
+        let mut all: Vec<Evaluation> = vec![];
+        if let Some(s) = &design_study {
+            all.extend(s.evaluations.iter().cloned());
+        }
+        if let Some((d, _)) = &doe {
+            all.extend(d.trials.iter().map(|t| Evaluation {
+                x: t.values.clone(),
+                objectives: t.objectives.clone(),
+            }));
+        }
+        if let Some(o) = &optimum {
+            all.extend(o.evaluations.iter().map(|e| e.evaluation.clone()));
+        }
+        let front = studies::pareto(&all);
+        (all, front)
+    });
     Ok(Results {
         cabinet: cab,
         interface_positions: positions,
@@ -344,6 +525,12 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
         frf,
         transient,
         rigid,
+        hot_spots,
+        design_variables: dvs,
+        design_study,
+        doe,
+        optimum,
+        pareto,
         timing,
         notes,
     })
@@ -485,6 +672,29 @@ fn transient_table(r: &TransientResult) -> Table {
 
 fn peaks_json(p: &[Peak]) -> Value {
     serde_json::to_value(p).expect("peaks serialise")
+}
+
+/// The cabinet's mesh (path, bytes, parsed), when it can be found and is the one the body
+/// was reduced from.
+pub fn cabinet_mesh(
+    machine: &Machine,
+    c: &CabinetBody,
+) -> Option<(PathBuf, Vec<u8>, fem::mesh::Mesh)> {
+    let path = match &machine.cabinet.source {
+        CabinetSource::Mesh(m) => m.mesh.clone(),
+        CabinetSource::Reduced { path } => {
+            let f = PathBuf::from(&c.body.mesh.file);
+            if f.is_absolute() || f.exists() {
+                f
+            } else {
+                path.parent().unwrap_or(Path::new(".")).join(f)
+            }
+        }
+    };
+    let bytes = std::fs::read(&path).ok()?;
+    c.body.verify_mesh(&bytes).ok()?;
+    let (mesh, _) = fem::io::msh::parse_msh(&bytes, &path.display().to_string()).ok()?;
+    Some((path, bytes, mesh))
 }
 
 fn write_shapes(
@@ -706,6 +916,43 @@ pub fn run(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result<Run
         write_shapes(&mut out, machine, c, &mut notes)?;
         results.notes = notes;
     }
+    if let Some((hs, check)) = &results.hot_spots {
+        let mesh = results
+            .cabinet
+            .as_ref()
+            .and_then(|c| cabinet_mesh(machine, c))
+            .map(|m| m.2);
+        crate::report::studies::write_hot_spots(
+            &mut out,
+            mesh.as_ref(),
+            hs,
+            check.as_ref(),
+            &mut summary,
+        )?;
+    }
+    if let Some(s) = &results.design_study {
+        crate::report::studies::write_design_study(
+            &mut out,
+            &results.design_variables,
+            s,
+            &mut summary,
+        )?;
+    }
+    if let Some((d, surfaces)) = &results.doe {
+        crate::report::studies::write_doe(
+            &mut out,
+            &results.design_variables,
+            d,
+            surfaces.as_deref(),
+            &mut summary,
+        )?;
+    }
+    crate::report::studies::write_optimum(
+        &mut out,
+        &results.design_variables,
+        &results,
+        &mut summary,
+    )?;
     for (name, svg) in figures::all(machine, &results) {
         out.write(&name, svg.as_bytes())?;
     }

@@ -20,6 +20,24 @@ pub struct Design {
     pub spring_stiffness: Option<f64>,
     /// Viscous coefficient of every damper (N·s/m).
     pub damper_damping: Option<f64>,
+    /// Mass of every unbalance (kg).
+    pub unbalance_mass: Option<f64>,
+    /// Mass of the tub (kg); its inertia is scaled by the same factor.
+    pub tub_mass: Option<f64>,
+}
+
+impl Design {
+    /// The design with `parameter` set to `value`.
+    pub fn with(mut self, parameter: crate::machine::DesignParameter, value: f64) -> Self {
+        use crate::machine::DesignParameter as P;
+        match parameter {
+            P::SpringStiffness => self.spring_stiffness = Some(value),
+            P::DamperDamping => self.damper_damping = Some(value),
+            P::UnbalanceMass => self.unbalance_mass = Some(value),
+            P::TubMass => self.tub_mass = Some(value),
+        }
+        self
+    }
 }
 
 /// How the cabinet enters the model.
@@ -143,10 +161,11 @@ pub fn build(
     model.gravity = Vector3::new(0.0, -machine.gravity, 0.0);
     let t = &machine.tub;
     let com = t.centre_of_mass;
+    let mass = design.tub_mass.unwrap_or(t.mass);
     let tub = model
         .insert_body(
-            RigidBodyBuilder::new(t.mass)
-                .inertia(t.inertia)
+            RigidBodyBuilder::new(mass)
+                .inertia(t.inertia * (mass / t.mass))
                 .position(com)
                 .build(),
         )
@@ -159,7 +178,7 @@ pub fn build(
         .inertia(d.axial_inertia, d.transverse_inertia);
     for u in &d.unbalance {
         drum = drum.unbalance(
-            Unbalance::new(u.mass, u.radius)
+            Unbalance::new(design.unbalance_mass.unwrap_or(u.mass), u.radius)
                 .axial(u.axial)
                 .phase(u.phase),
         );

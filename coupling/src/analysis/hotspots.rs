@@ -313,3 +313,111 @@ pub fn interface_patches(
         })
         .collect()
 }
+
+/// A hot spot checked against the full finite-element model.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StressCheck {
+    /// Element tag.
+    pub element: u64,
+    /// Instant of the check (s): the hot spot's peak.
+    pub time_s: f64,
+    /// Interface loads at that instant (N, N·m per interface point, machine order).
+    pub interface_loads: Vec<[f64; 6]>,
+    /// Von Mises of the full shell model solved statically for those loads (Pa).
+    pub full_fe_static_pa: f64,
+    /// Von Mises from the stress modes with the quasi-static modal coordinates
+    /// `q = K̂⁻¹ Φ_bᵀ F` (Pa): equal to the full model up to the f32 storage of the modes.
+    pub modal_static_pa: f64,
+    /// `|modal static / full FE − 1|`.
+    pub static_relative_error: f64,
+    /// Von Mises from the transient's modal coordinates at that instant (Pa): static plus
+    /// the dynamic response of the retained fixed-interface modes.
+    pub modal_dynamic_pa: f64,
+    /// `modal dynamic / full FE static − 1`: the dynamic part, what a quasi-static analysis
+    /// misses; the truncated modes (above the last retained one) respond quasi-statically
+    /// and are contained in the static part.
+    pub dynamic_over_static: f64,
+}
+
+/// Check hot spot `spot`: re-run the spin-up to its peak instant, take the interface
+/// loads, solve the full shell model statically for them and compare its von Mises at the
+/// element with the stress modes' (quasi-static and dynamic modal coordinates).
+///
+/// # Errors
+/// Model, integration and finite-element failures.
+pub fn verify(
+    machine: &crate::machine::Machine,
+    cab: &crate::cabinet::CabinetBody,
+    mesh_cabinet: &crate::machine::MeshCabinet,
+    mesh_bytes: &[u8],
+    spot: &HotSpot,
+    t: &crate::machine::TransientAnalysis,
+) -> crate::error::Result<StressCheck> {
+    use crate::error::mb;
+    use crate::system::{CabinetModel, Design, build, speed_profile};
+    let sys = build(
+        machine,
+        CabinetModel::Flexible(cab),
+        speed_profile(machine)?,
+        &Design::default(),
+    )?;
+    let fh = sys.cabinet.expect("a flexible cabinet");
+    let eq = super::equilibrium(&sys)?;
+    let opts = multibody::GeneralizedAlpha {
+        step: multibody::StepControl::from_frequency(t.max_frequency_hz, t.points_per_period),
+        displacement_tol: 1e-9,
+        ..Default::default()
+    };
+    let st = if spot.time_s > 0.0 {
+        multibody::simulate(&sys.model, &eq.state, &[spot.time_s], &[], &opts)
+            .map_err(mb("hot-spot check transient"))?
+            .final_state
+    } else {
+        eq.state.clone()
+    };
+    let loads = sys.model.interface_loads(&st.config, &st.velocity, fh);
+    let (model, interface) = crate::cabinet::shell_model(machine, mesh_cabinet, mesh_bytes)?;
+    let u =
+        fem::reduce::interface_static_response(&model, &interface, &mesh_cabinet.ground, &loads)?;
+    let sm = cab.body.stress_modes.as_ref().expect("stress modes");
+    let e = sm
+        .element_tags
+        .iter()
+        .position(|&t| t == spot.element)
+        .expect("a hot spot is an element of the body");
+    let full = fem::reduce::stress_modes::element_stress(&model, e, &u);
+    let top = spot.surface == "top";
+    let full_vm = if top {
+        full.top.von_mises
+    } else {
+        full.bottom.von_mises
+    };
+    let nm = cab.body.n_modes();
+    let mut qs = vec![0.0; nm];
+    for (p, l) in loads.iter().enumerate() {
+        let bp = cab.interface_index[p];
+        for (c, v) in l.iter().enumerate() {
+            for (j, r) in cab.body.interface_row(bp, c).iter().enumerate() {
+                qs[j] += r * v;
+            }
+        }
+    }
+    for (j, q) in qs.iter_mut().enumerate() {
+        // K̂ = diag(ω²) for the unit-modal-mass shapes (as the multibody model uses it)
+        *q /= cab.body.modes[j].eigenvalue;
+    }
+    let pick = |(a, b): (f64, f64)| if top { a } else { b };
+    let ne = sm.n_elements();
+    let modal_static = pick(element_vm(&sm.values, ne, e, &qs));
+    let modal_dynamic = pick(element_vm(&sm.values, ne, e, &st.config.q[..nm]));
+    Ok(StressCheck {
+        element: spot.element,
+        time_s: spot.time_s,
+        interface_loads: loads,
+        full_fe_static_pa: full_vm,
+        modal_static_pa: modal_static,
+        static_relative_error: (modal_static / full_vm - 1.0).abs(),
+        modal_dynamic_pa: modal_dynamic,
+        dynamic_over_static: modal_dynamic / full_vm - 1.0,
+    })
+}

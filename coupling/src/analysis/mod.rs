@@ -6,6 +6,7 @@
 pub mod frf;
 pub mod hotspots;
 pub mod modes;
+pub mod studies;
 pub mod transient;
 
 use multibody::{DrumMode, Equilibrium, EquilibriumOptions, static_equilibrium};

@@ -3,6 +3,7 @@
 
 pub mod figures;
 pub mod plot;
+pub mod studies;
 
 use std::path::{Path, PathBuf};
 
