@@ -437,7 +437,7 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
     let dvs = machine.analyses.design_variables.clone();
     let vars = studies::variables(&dvs);
     let f = |x: &[f64]| studies::objectives(machine, model, &tr_opts, &dvs, x);
-    let study_err = |e: crate::study::StudyError<Error>| match e {
+    let study_err = |e: Box<crate::study::StudyError<Error>>| match *e {
         crate::study::StudyError::Model { source, .. } => source,
         e => Error::Machine(MachineError {
             file: machine.path.clone(),
@@ -492,7 +492,8 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
             None => f(&crate::study::nominal_point(&vars))?.to_vec(),
         };
         let goal = studies::goal(&a.goal, &nominal);
-        let best = crate::study::best_trial::<Error>(&goal, &d.objectives()).map_err(study_err)?;
+        let best = crate::study::best_trial::<Error>(&goal, &d.objectives())
+            .map_err(|e| study_err(Box::new(e)))?;
         let start = d.trials[best].values.clone();
         Some(stage(p, &mut timing, "optimisation", true, || {
             studies::optimise(&f, &vars, &goal, &start, a.max_evaluations, &progress)

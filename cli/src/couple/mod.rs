@@ -190,6 +190,82 @@ fn final_table(r: &RunReport) -> String {
             );
         }
     }
+    if let Some((hs, check)) = &res.hot_spots {
+        let _ = writeln!(
+            o,
+            "hot spots (peak von Mises over the spin-up, first 5 of {}):",
+            hs.spots.len()
+        );
+        for h in hs.spots.iter().take(5) {
+            let _ = writeln!(
+                o,
+                "  {:>2}  element {:>6}  {:8.2} MPa  {:<12} {:<6} at {:7.2} s, {:4.0} rpm{}",
+                h.rank,
+                h.element,
+                h.von_mises_pa * 1e-6,
+                h.panel,
+                h.surface,
+                h.time_s,
+                h.speed_rpm,
+                h.at_interface
+                    .as_ref()
+                    .map(|i| format!("  (touches interface {i})"))
+                    .unwrap_or_default()
+            );
+        }
+        if let Some(c) = check {
+            let _ = writeln!(
+                o,
+                "  check of #1 against the full shell model (static, same interface loads): {:.3} MPa \
+                 vs stress modes {:.3} MPa (rel. {:.1e}); dynamic part {:+.2e}",
+                c.full_fe_static_pa * 1e-6,
+                c.modal_static_pa * 1e-6,
+                c.static_relative_error,
+                c.dynamic_over_static
+            );
+        }
+    }
+    if let Some(s) = &res.design_study {
+        let _ = writeln!(
+            o,
+            "design study: {} evaluations, tables design_study_*.csv",
+            s.evaluations.len()
+        );
+    }
+    if let Some((d, surf)) = &res.doe {
+        let r2: Vec<String> = surf
+            .iter()
+            .flatten()
+            .map(|s| format!("{:.4}", s.r_squared))
+            .collect();
+        let _ = writeln!(
+            o,
+            "DOE: {} trials, response-surface R² (OB1-OB4) {}",
+            d.trials.len(),
+            r2.join(", ")
+        );
+    }
+    if let Some(opt) = &res.optimum {
+        let x: Vec<String> = res
+            .design_variables
+            .iter()
+            .zip(&opt.x)
+            .map(|(d, x)| format!("{} = {:.4e}", d.name, x))
+            .collect();
+        let _ = writeln!(
+            o,
+            "optimum after {} evaluations ({:?}): {}; OB1 {:.3} mm, OB2 {:.3} mm, OB3 {:.2} N, OB4 {:.2} N (merit {:.4}, start {:.4})",
+            opt.evaluations.len(),
+            opt.reason,
+            x.join(", "),
+            opt.objectives[0] * 1e3,
+            opt.objectives[1] * 1e3,
+            opt.objectives[2],
+            opt.objectives[3],
+            opt.merit,
+            opt.start.merit
+        );
+    }
     let total = r
         .summary
         .get("timing_s")

@@ -134,31 +134,6 @@ pub fn hot_spots(
     assert_eq!(history.q.len(), nm, "modal history and stress modes agree");
     let nt = history.times.len();
     let coarse: Vec<usize> = (0..nt).step_by(every.max(1)).collect();
-    // S as a dense 6·ne × nm matrix (column j = stress mode j)
-    let s = Mat::<f64>::from_fn(6 * ne, nm, |r, j| f64::from(sm.values[j * 6 * ne + r]));
-    // coarse pass, blocks of times
-    const BLOCK: usize = 96;
-    let mut peak = vec![0.0f64; ne];
-    let mut peak_i = vec![0usize; ne];
-    for chunk in coarse.chunks(BLOCK) {
-        let q = Mat::<f64>::from_fn(nm, chunk.len(), |j, k| history.q[j][chunk[k]]);
-        let sig = &s * &q;
-        peak.par_iter_mut()
-            .zip(peak_i.par_iter_mut())
-            .enumerate()
-            .for_each(|(e, (p, pi))| {
-                for (k, &t) in chunk.iter().enumerate() {
-                    let col = sig.col(k);
-                    let a = [col[6 * e], col[6 * e + 1], col[6 * e + 2]];
-                    let b = [col[6 * e + 3], col[6 * e + 4], col[6 * e + 5]];
-                    let v = vm(&a).max(vm(&b));
-                    if v > *p {
-                        *p = v;
-                        *pi = t;
-                    }
-                }
-            });
-    }
     // centroids and panels
     let tag_index = {
         let mut m = std::collections::HashMap::with_capacity(mesh.elements.len());
@@ -195,6 +170,77 @@ pub fn hot_spots(
         }
         chosen
     };
+    // Upper bound of each element's von Mises over the whole run:
+    // vm ≤ √3 ‖s‖₂ ≤ √3 Σ_j max_t |q_j(t)| ‖S_ej‖₂ per surface. Elements are superposed
+    // exactly in decreasing order of the bound, in batches, until the bound falls below the
+    // N-th hot spot found so far: no element left can reach the top N.
+    let qmax: Vec<f64> = history
+        .q
+        .iter()
+        .map(|q| q.iter().fold(0.0f64, |a, v| a.max(v.abs())))
+        .collect();
+    let bound: Vec<f64> = (0..ne)
+        .into_par_iter()
+        .map(|e| {
+            let mut b = [0.0f64; 2];
+            for (j, qm) in qmax.iter().enumerate() {
+                let v = &sm.values[(j * ne + e) * 6..(j * ne + e) * 6 + 6];
+                for (k, bk) in b.iter_mut().enumerate() {
+                    let n2: f64 = v[3 * k..3 * k + 3]
+                        .iter()
+                        .map(|x| f64::from(*x).powi(2))
+                        .sum();
+                    *bk += qm * n2.sqrt();
+                }
+            }
+            3f64.sqrt() * b[0].max(b[1])
+        })
+        .collect();
+    let mut by_bound: Vec<usize> = (0..ne).collect();
+    by_bound.sort_by(|&a, &b| bound[b].total_cmp(&bound[a]));
+    let mut peak = vec![0.0f64; ne];
+    let mut peak_i = vec![0usize; ne];
+    let mut done = 0;
+    const BATCH: usize = 1024;
+    const BLOCK: usize = 128;
+    while done < ne {
+        let batch = &by_bound[done..(done + BATCH).min(ne)];
+        // S rows of the batch, dense (6·batch × nm)
+        let s = Mat::<f64>::from_fn(6 * batch.len(), nm, |r, j| {
+            f64::from(sm.values[(j * ne + batch[r / 6]) * 6 + r % 6])
+        });
+        let mut bp = vec![(0.0f64, 0usize); batch.len()];
+        for chunk in coarse.chunks(BLOCK) {
+            let q = Mat::<f64>::from_fn(nm, chunk.len(), |j, k| history.q[j][chunk[k]]);
+            let sig = &s * &q;
+            bp.par_iter_mut().enumerate().for_each(|(i, (p, pi))| {
+                for (k, &t) in chunk.iter().enumerate() {
+                    let col = sig.col(k);
+                    let a = [col[6 * i], col[6 * i + 1], col[6 * i + 2]];
+                    let b = [col[6 * i + 3], col[6 * i + 4], col[6 * i + 5]];
+                    let v = vm(&a).max(vm(&b));
+                    if v > *p {
+                        *p = v;
+                        *pi = t;
+                    }
+                }
+            });
+        }
+        for (&e, &(p, i)) in batch.iter().zip(&bp) {
+            peak[e] = p;
+            peak_i[e] = i;
+        }
+        done += batch.len();
+        // the N-th hot spot so far (separation applied); no element left can beat it when
+        // its bound, which holds at every instant, is below
+        let sel = select(&peak);
+        if sel.len() == opts.count.min(ne)
+            && done < ne
+            && bound[by_bound[done]] < peak[*sel.last().expect("non-empty")]
+        {
+            break;
+        }
+    }
     // refine every element that could enter the top N: coarse peak ≥ 0.8 × the N-th
     let first = select(&peak);
     let threshold = first.last().map_or(0.0, |&e| 0.8 * peak[e]);

@@ -73,15 +73,18 @@ pub fn objectives(
     ])
 }
 
-/// Errors of a study on the machine.
-pub type StudyResult<T> = Result<T, StudyError<Error>>;
+/// Errors of a study on the machine (boxed: the machine error is large).
+pub type StudyResult<T> = Result<T, Box<StudyError<Error>>>;
+
+/// The model of a study: design-variable values → OB1–OB4.
+pub type Objectives<'a> = dyn Fn(&[f64]) -> Result<[f64; 4], Error> + Sync + 'a;
 
 /// The one-at-a-time design study (Tables 3 and 4, Eq. 33).
 ///
 /// # Errors
 /// See [`crate::study::design_study`].
 pub fn design_study(
-    f: &(dyn Fn(&[f64]) -> Result<[f64; 4], Error> + Sync),
+    f: &Objectives<'_>,
     vars: &[DesignVariable],
     levels: usize,
     half_step_check: bool,
@@ -96,6 +99,7 @@ pub fn design_study(
         },
         progress,
     )
+    .map_err(Box::new)
 }
 
 /// The DOE plan of the machine file for the study kernels.
@@ -119,12 +123,12 @@ pub fn doe_design(plan: DoePlan) -> DoeDesign {
 /// # Errors
 /// See [`crate::study::run_doe`].
 pub fn doe(
-    f: &(dyn Fn(&[f64]) -> Result<[f64; 4], Error> + Sync),
+    f: &Objectives<'_>,
     vars: &[DesignVariable],
     plan: DoePlan,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> StudyResult<(DoeResult, Option<Vec<QuadraticSurface>>)> {
-    let r = study::run_doe(vars, &doe_design(plan), &f, progress)?;
+    let r = study::run_doe(vars, &doe_design(plan), &f, progress).map_err(Box::new)?;
     let s = r.fit_surfaces(vars).ok();
     Ok((r, s))
 }
@@ -144,7 +148,7 @@ pub fn goal(g: &OptimisationGoal, nominal: &[f64]) -> Goal {
 /// # Errors
 /// See [`crate::study::optimize`].
 pub fn optimise(
-    f: &(dyn Fn(&[f64]) -> Result<[f64; 4], Error> + Sync),
+    f: &Objectives<'_>,
     vars: &[DesignVariable],
     goal: &Goal,
     start: &[f64],
@@ -162,6 +166,7 @@ pub fn optimise(
         },
         progress,
     )
+    .map_err(Box::new)
 }
 
 /// The non-dominated designs among `evaluations` (all objectives minimised).
