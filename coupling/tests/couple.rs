@@ -331,10 +331,11 @@ fn missing_mesh_group_names_field_and_line() {
     assert!(e.contains("front"), "lists the groups it has: {e}");
     // an interface group too
     let text = EXAMPLE.replacen(
-        "group = \"damper_bottom_left\"",
+        "position = [0.0, 0.0, -0.2]\nradius = \"25 mm\"",
         "group = \"damper_bottom\"",
         1,
     );
+    assert_ne!(text, EXAMPLE);
     let line = text
         .lines()
         .position(|l| l.starts_with("group = \"damper_bottom\""))
@@ -413,4 +414,42 @@ fn shapes_vtk_reads_back() {
     for (a, b) in v.iter().zip(&c.body.shapes[..3 * nn]) {
         assert!((a - f64::from(*b)).abs() <= 1e-12 * a.abs().max(1e-30));
     }
+}
+
+/// The highest hot spot is a real stress peak, not the edge of a rigid spider: with the
+/// spring and damper spiders at 20 mm and at 30 mm radius it is the same element, away from
+/// every spider, with nearly the same stress (spots on a spider's edge move with it).
+#[test]
+fn top_hot_spot_does_not_move_with_the_spider_radius() {
+    use coupling::analysis::hotspots::{HotSpotOptions, hot_spots};
+    let (m0, _) = default_machine();
+    let mut tops = vec![];
+    for r in [0.020, 0.030] {
+        let mut m = m0.clone();
+        for i in &mut m.cabinet.interface {
+            if let Some(fem::reduce::InterfaceLocation::Spider { radius, .. }) = &mut i.location
+                && i.name != "gasket"
+            {
+                *radius = r;
+            }
+        }
+        let c = cabinet::prepare(&m, None).unwrap();
+        let t = transient::run(
+            &m,
+            CabinetModel::Flexible(&c),
+            m.analyses.transient.as_ref().unwrap(),
+            &Design::default(),
+            true,
+            &|_| {},
+        )
+        .unwrap();
+        let (_, _, mesh) = run::cabinet_mesh(&m, &c).unwrap();
+        let hs = hot_spots(&c.body, &mesh, t.modal.as_ref().unwrap(), 5, &HotSpotOptions::default());
+        let top = hs.spots[0].clone();
+        assert!(top.at_interface.is_none(), "radius {r}: {top:?}");
+        tops.push(top);
+    }
+    assert_eq!(tops[0].element, tops[1].element, "{tops:?}");
+    let rel = tops[1].von_mises_pa / tops[0].von_mises_pa - 1.0;
+    assert!(rel.abs() < 0.1, "{rel}: {tops:?}");
 }

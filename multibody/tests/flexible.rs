@@ -285,5 +285,8 @@ fn interface_loads_balance_the_modal_equations_at_rest() {
     let kq = &fb.stiffness * DVector::from_row_slice(q);
     assert!((&genf - &kq).norm() < 1e-8 * kq.norm(), "{genf} vs {kq}");
     let fz: f64 = loads.iter().map(|l| l[2]).sum();
-    assert!((fz + 2.0 * STANDARD_GRAVITY).abs() < 1e-8, "weight carried: {fz}");
+    assert!(
+        (fz + 2.0 * STANDARD_GRAVITY).abs() < 1e-8,
+        "weight carried: {fz}"
+    );
 }
