@@ -209,6 +209,22 @@ fn small_machine_runs_end_to_end() {
     assert!(
         svg.contains("c = 0.25 N/(mm/s)") && svg.contains("Frequency") || svg.contains("frequency")
     );
+    // both VTK files read back in vtkio, with their fields
+    for (f, fields) in [("cabinet_modes.vtu", None), ("hot_spots.vtu", Some(3))] {
+        let vtk = vtkio::Vtk::import(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+            panic!("{f}: an unstructured grid")
+        };
+        let vtkio::model::Piece::Inline(p) = &pieces[0] else {
+            panic!("{f}: inline piece")
+        };
+        assert!(p.num_points() > 1000 && p.num_cells() > 1000, "{f}");
+        if let Some(n) = fields {
+            assert_eq!(p.data.cell.len(), n, "{f}");
+        } else {
+            assert!(!p.data.point.is_empty(), "{f}");
+        }
+    }
     // the second run reads the reduction from the cache
     let o = couple(&args);
     assert!(o.status.success());
