@@ -234,6 +234,7 @@ fn serde_error(
     {
         let rest = rest
             .replace("expected usize", "expected a whole number >= 0")
+            .replace("expected u64", "expected a whole number >= 0")
             .replace("expected f64", "expected a number");
         format!("wrong type: got {rest}")
     } else {
@@ -280,6 +281,12 @@ const SYNONYMS: &[(&str, &str)] = &[
     ("interfaces", "interface"),
     ("sweeps", "sweep"),
     ("reduced", "reduced_body"),
+    ("design_variables", "design_variable"),
+    ("hotspots", "hot_spots"),
+    ("optimization", "optimisation"),
+    ("optimize", "optimisation"),
+    ("optimise", "optimisation"),
+    ("dvs", "design_variable"),
 ];
 
 /// The allowed name closest to `bad` (a typo or a synonym), if any is close.

@@ -378,6 +378,76 @@ pub(crate) struct RawAnalyses {
     pub transient: Option<RawTransient>,
     pub rigid_comparison: Option<bool>,
     pub shapes: Option<bool>,
+    pub hot_spots: Option<RawHotSpots>,
+    pub design_variable: Option<Vec<RawDesignVariable>>,
+    pub design_study: Option<RawDesignStudy>,
+    pub doe: Option<RawDoe>,
+    pub optimisation: Option<RawOptimisation>,
+}
+
+/// `[analyses.hot_spots]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawHotSpots {
+    pub enabled: Option<bool>,
+    pub count: Option<usize>,
+    pub separation: Option<Quantity>,
+    pub verify: Option<bool>,
+}
+
+/// `[[analyses.design_variable]]`: `lower` and `upper` are quantities of the parameter's
+/// kind or percentages of nominal (`"50 %"`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDesignVariable {
+    pub name: Option<String>,
+    pub parameter: String,
+    pub lower: Option<Quantity>,
+    pub upper: Option<Quantity>,
+}
+
+/// `[analyses.design_study]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDesignStudy {
+    pub enabled: Option<bool>,
+    pub levels: Option<usize>,
+    pub half_step_check: Option<bool>,
+}
+
+/// `[analyses.doe]`: one flat table; keys of another design are refused in the resolve
+/// layer.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDoe {
+    pub enabled: Option<bool>,
+    pub design: Option<String>,
+    pub levels: Option<usize>,
+    pub trials: Option<usize>,
+    pub seed: Option<u64>,
+}
+
+/// `analyses.optimisation.limits = { ob1 = "8 mm", ... }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLimits {
+    pub ob1: Option<Quantity>,
+    pub ob2: Option<Quantity>,
+    pub ob3: Option<Quantity>,
+    pub ob4: Option<Quantity>,
+}
+
+/// `[analyses.optimisation]`: one flat table; keys of another goal are refused in the
+/// resolve layer.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOptimisation {
+    pub enabled: Option<bool>,
+    pub goal: Option<String>,
+    pub weights: Option<Vec<Quantity>>,
+    pub objective: Option<String>,
+    pub limits: Option<RawLimits>,
+    pub max_evaluations: Option<usize>,
 }
 
 /// `[analyses.modes]`.

@@ -116,7 +116,69 @@ impl Machine {
         if a.shapes_vtk {
             on.push("shapes".into());
         }
-        let _ = write!(s, "analyses: {}", on.join(", "));
+        if let Some(h) = &a.hot_spots {
+            on.push(format!(
+                "hot spots ({} at least {} mm apart{})",
+                h.count,
+                h.separation * 1e3,
+                if h.verify { ", verified" } else { "" }
+            ));
+        }
+        if let Some(d) = &a.design_study {
+            on.push(format!("design study ({} levels)", d.levels));
+        }
+        if let Some(d) = &a.doe {
+            on.push(match d.plan {
+                DoePlan::FullFactorial { levels } => {
+                    format!("doe (full factorial, {levels} levels)")
+                }
+                DoePlan::LatinHypercube { trials, seed } => {
+                    format!("doe (Latin hypercube, {trials} trials, seed {seed})")
+                }
+                DoePlan::CentralComposite => "doe (central composite)".to_string(),
+            });
+        }
+        if let Some(o) = &a.optimisation {
+            let goal = match &o.goal {
+                OptimisationGoal::WeightedSum { .. } => "weighted sum".to_string(),
+                OptimisationGoal::Constrained { objective, .. } => {
+                    format!("minimise OB{} under limits", objective + 1)
+                }
+            };
+            on.push(format!(
+                "optimisation ({goal}, at most {} evaluations)",
+                o.max_evaluations
+            ));
+        }
+        let _ = writeln!(s, "analyses: {}", on.join(", "));
+        let dvs: Vec<String> = a
+            .design_variables
+            .iter()
+            .map(|v| {
+                let (what, unit, scale) = match v.parameter {
+                    DesignParameter::SpringStiffness => ("spring stiffness", "N/mm", 1e-3),
+                    DesignParameter::DamperDamping => ("damper damping", "N/(mm/s)", 1e-3),
+                    DesignParameter::UnbalanceMass => ("unbalance mass", "kg", 1.0),
+                    DesignParameter::TubMass => ("tub mass", "kg", 1.0),
+                };
+                format!(
+                    "{} {what} {}-{} {unit} (nominal {})",
+                    v.name,
+                    v.lower * scale,
+                    v.upper * scale,
+                    v.nominal * scale
+                )
+            })
+            .collect();
+        let _ = write!(
+            s,
+            "design variables: {}",
+            if dvs.is_empty() {
+                "none".to_string()
+            } else {
+                dvs.join(", ")
+            }
+        );
         s
     }
 }

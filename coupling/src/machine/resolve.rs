@@ -343,7 +343,7 @@ impl Cx<'_> {
             .enumerate()
             .map(|(i, b)| self.bushing(b, i, &tub, &cabinet, &mut names))
             .collect::<R<Vec<_>>>()?;
-        let analyses = self.analyses(raw.analyses.as_ref(), &springs, &dampers)?;
+        let analyses = self.analyses(raw.analyses.as_ref(), &springs, &dampers, &tub, &drum)?;
         Ok(Machine {
             path: self.file.to_path_buf(),
             name,
@@ -1100,6 +1100,8 @@ impl Cx<'_> {
         a: Option<&RawAnalyses>,
         springs: &[SpringSpec],
         dampers: &[DamperSpec],
+        tub: &Tub,
+        drum: &DrumSpec,
     ) -> R<Analyses> {
         let modes = match a.and_then(|a| a.modes.as_ref()) {
             Some(m) if !self.enabled(m.enabled) => None,
@@ -1118,21 +1120,463 @@ impl Cx<'_> {
             Some(t) if !self.enabled(t.enabled) => None,
             t => Some(self.transient(t)?),
         };
+        // the issue-7 tables are checked even when disabled (`couple run --only` runs them)
+        let hot_spots = match a.and_then(|a| a.hot_spots.as_ref()) {
+            None => Some(DEFAULT_HOT_SPOTS),
+            Some(h) => {
+                let spec = self.hot_spots(h)?;
+                self.enabled(h.enabled).then_some(spec)
+            }
+        };
+        let design_variables = self.design_variables(
+            a.and_then(|a| a.design_variable.as_ref()),
+            springs,
+            dampers,
+            tub,
+            drum,
+        )?;
+        let design_study = match a.and_then(|a| a.design_study.as_ref()) {
+            None => None,
+            Some(s) => {
+                let spec = self.design_study(s)?;
+                self.enabled(s.enabled).then_some(spec)
+            }
+        };
+        let doe = match a.and_then(|a| a.doe.as_ref()) {
+            None => None,
+            Some(d) => {
+                let spec = self.doe(d)?;
+                self.enabled(d.enabled).then_some(spec)
+            }
+        };
+        let optimisation = match a.and_then(|a| a.optimisation.as_ref()) {
+            None => None,
+            Some(o) => {
+                let spec = self.optimisation(o)?;
+                self.enabled(o.enabled).then_some(spec)
+            }
+        };
+        if design_variables.is_empty() {
+            for (table, on) in [
+                ("design_study", design_study.is_some()),
+                ("doe", doe.is_some()),
+                ("optimisation", optimisation.is_some()),
+            ] {
+                if on {
+                    return Err(self.err(
+                        &format!("analyses.{table}"),
+                        format!("analyses.{table} needs at least one design variable, and the machine has none (no spring, no viscous damper, no [[analyses.design_variable]]); add one or set enabled = false"),
+                    ));
+                }
+            }
+        }
         Ok(Analyses {
             modes,
             frf,
             transient,
             rigid_comparison: a.and_then(|a| a.rigid_comparison).unwrap_or(true),
             shapes_vtk: a.and_then(|a| a.shapes).unwrap_or(true),
-            hot_spots: Some(HotSpotsAnalysis {
-                count: 15,
-                separation: 0.05,
-                verify: true,
+            hot_spots,
+            design_variables,
+            design_study,
+            doe,
+            optimisation,
+        })
+    }
+
+    /// `[analyses.hot_spots]`. A disabled table is still checked (a typo surfaces now, not
+    /// when the table is switched on).
+    fn hot_spots(&self, h: &RawHotSpots) -> R<HotSpotsAnalysis> {
+        let f = "analyses.hot_spots";
+        let count = h.count.unwrap_or(DEFAULT_HOT_SPOTS.count);
+        if count == 0 {
+            return Err(self.err(
+                &join(f, "count"),
+                "needs at least 1 hot spot (15 is the default); set enabled = false to skip the search",
+            ));
+        }
+        Ok(HotSpotsAnalysis {
+            count,
+            separation: match &h.separation {
+                Some(q) => self.non_negative(q, Kind::Length, &join(f, "separation"))?,
+                None => DEFAULT_HOT_SPOTS.separation,
+            },
+            verify: h.verify.unwrap_or(DEFAULT_HOT_SPOTS.verify),
+        })
+    }
+
+    /// `[[analyses.design_variable]]`; absent: [`default_design_variables`].
+    fn design_variables(
+        &self,
+        list: Option<&Vec<RawDesignVariable>>,
+        springs: &[SpringSpec],
+        dampers: &[DamperSpec],
+        tub: &Tub,
+        drum: &DrumSpec,
+    ) -> R<Vec<DesignVariableSpec>> {
+        let Some(list) = list else {
+            return Ok(default_design_variables(springs, dampers));
+        };
+        let mut names = BTreeSet::new();
+        let mut out: Vec<DesignVariableSpec> = Vec::with_capacity(list.len());
+        for (i, d) in list.iter().enumerate() {
+            let f = at_index("analyses.design_variable", i);
+            let pf = join(&f, "parameter");
+            let written = d.parameter.trim();
+            let missing = |what: &str| {
+                self.err(
+                    &pf,
+                    format!("the design variable changes \"{written}\" but the machine has {what}; remove this design variable or choose another parameter"),
+                )
+            };
+            let (parameter, kind, nominal, source) = match written {
+                "spring.stiffness" => {
+                    let s = springs.first().ok_or_else(|| missing("no [[spring]]"))?;
+                    (
+                        DesignParameter::SpringStiffness,
+                        Kind::Stiffness,
+                        s.stiffness,
+                        format!("the stiffness of spring '{}'", s.name),
+                    )
+                }
+                "damper.damping" => {
+                    let (name, c) = first_viscous(dampers).ok_or_else(|| {
+                        missing("no damper with a viscous coefficient (a friction damper needs damping > 0 to have one)")
+                    })?;
+                    (
+                        DesignParameter::DamperDamping,
+                        Kind::Damping,
+                        c,
+                        format!("the damping of damper '{name}'"),
+                    )
+                }
+                "unbalance.mass" => {
+                    let u = drum
+                        .unbalance
+                        .first()
+                        .ok_or_else(|| missing("no unbalance (unbalance = [] in [drum])"))?;
+                    (
+                        DesignParameter::UnbalanceMass,
+                        Kind::Mass,
+                        u.mass,
+                        "the mass of the first [[drum.unbalance]]".to_string(),
+                    )
+                }
+                "tub.mass" => (
+                    DesignParameter::TubMass,
+                    Kind::Mass,
+                    tub.mass,
+                    "tub.mass".to_string(),
+                ),
+                other => {
+                    let hint = closest(other, DESIGN_PARAMETERS)
+                        .map(|c| format!(" Did you mean \"{c}\"?"))
+                        .unwrap_or_default();
+                    return Err(self.err(
+                        &pf,
+                        format!(
+                            "unknown design parameter \"{other}\"; use one of: {}.{hint}",
+                            DESIGN_PARAMETERS
+                                .iter()
+                                .map(|p| format!("\"{p}\""))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
+            };
+            if let Some(prev) = out.iter().find(|v| v.parameter == parameter) {
+                return Err(self.err(
+                    &pf,
+                    format!(
+                        "\"{written}\" is already design variable {}; each parameter may be a design variable once",
+                        prev.name
+                    ),
+                ));
+            }
+            let name = d.name.clone().unwrap_or_else(|| format!("DV{}", i + 1));
+            let nf = if d.name.is_some() {
+                join(&f, "name")
+            } else {
+                f.clone()
+            };
+            self.unique(&name, &mut names, "design variable", &nf)?;
+            let unit = kind.si_unit();
+            let lf = join(&f, "lower");
+            let uf = join(&f, "upper");
+            let lower = self.bound(d.lower.as_ref(), 0.5, nominal, kind, &lf)?;
+            let upper = self.bound(d.upper.as_ref(), 1.5, nominal, kind, &uf)?;
+            let range = format!(
+                "design variable {name} needs 0 < lower < nominal < upper; the nominal is {nominal} {unit} ({source})"
+            );
+            if lower <= 0.0 {
+                return Err(self.err(&lf, format!("{range}, got lower = {lower} {unit}")));
+            }
+            if lower >= nominal {
+                return Err(self.err(
+                    &lf,
+                    format!("{range}, got lower = {lower} {unit}, not below the nominal"),
+                ));
+            }
+            if upper <= nominal {
+                return Err(self.err(
+                    &uf,
+                    format!("{range}, got upper = {upper} {unit}, not above the nominal"),
+                ));
+            }
+            out.push(DesignVariableSpec {
+                name,
+                parameter,
+                nominal,
+                lower,
+                upper,
+            });
+        }
+        Ok(out)
+    }
+
+    /// A design-variable bound: a quantity of `kind`, or a percentage of `nominal`
+    /// (`"50 %"`); absent, `default` times nominal.
+    fn bound(
+        &self,
+        q: Option<&Quantity>,
+        default: f64,
+        nominal: f64,
+        kind: Kind,
+        field: &str,
+    ) -> R<f64> {
+        match q {
+            None => Ok(default * nominal),
+            Some(Quantity::Text(s)) if s.trim_end().ends_with('%') => {
+                let r = units::parse(s, Kind::Ratio).map_err(|e| {
+                    self.err(
+                        field,
+                        format!("{e}; write a percentage of the nominal value such as \"50 %\""),
+                    )
+                })?;
+                Ok(self.finite(r, field)? * nominal)
+            }
+            Some(q) => self.q(q, kind, field).map_err(|e| MachineError {
+                message: format!(
+                    "{}; or give a percentage of the nominal value, e.g. \"50 %\"",
+                    e.message
+                ),
+                ..e
             }),
-            design_variables: default_design_variables(springs, dampers),
-            design_study: None,
-            doe: None,
-            optimisation: None,
+        }
+    }
+
+    /// `[analyses.design_study]`.
+    fn design_study(&self, s: &RawDesignStudy) -> R<DesignStudyAnalysis> {
+        let levels = s.levels.unwrap_or(5);
+        if levels < 3 {
+            return Err(self.err(
+                "analyses.design_study.levels",
+                format!("needs at least 3 levels (lower, nominal, upper), got {levels}; 5 is the default and the reference study's"),
+            ));
+        }
+        Ok(DesignStudyAnalysis {
+            levels,
+            half_step_check: s.half_step_check.unwrap_or(true),
+        })
+    }
+
+    /// `[analyses.doe]`.
+    fn doe(&self, d: &RawDoe) -> R<DoeAnalysis> {
+        let f = "analyses.doe";
+        let design = d
+            .design
+            .as_deref()
+            .map(str::trim)
+            .unwrap_or("full_factorial");
+        // keys that belong to another design, with the design they belong to
+        let foreign = |keys: &[(&str, bool, &str)]| -> R<()> {
+            let first = keys
+                .iter()
+                .filter(|(_, given, _)| *given)
+                .min_by_key(|(k, _, _)| self.spans.locate(&join(f, k)).map(|l| (l.line, l.column)));
+            match first {
+                Some((k, _, owner)) => Err(self.err(
+                    &join(f, k),
+                    format!("{k} is only used with design = \"{owner}\", not with \"{design}\"; remove it or change the design"),
+                )),
+                None => Ok(()),
+            }
+        };
+        let levels = ("levels", d.levels.is_some(), "full_factorial");
+        let trials = ("trials", d.trials.is_some(), "latin_hypercube");
+        let seed = ("seed", d.seed.is_some(), "latin_hypercube");
+        let plan = match design {
+            "full_factorial" => {
+                foreign(&[trials, seed])?;
+                let levels = d.levels.unwrap_or(3);
+                if levels < 2 {
+                    return Err(self.err(
+                        &join(f, "levels"),
+                        format!("a full factorial needs at least 2 levels per variable, got {levels}; 3 (the default) fits a quadratic surface"),
+                    ));
+                }
+                DoePlan::FullFactorial { levels }
+            }
+            "latin_hypercube" => {
+                foreign(&[levels])?;
+                let Some(trials) = d.trials else {
+                    return Err(self.err(
+                        f,
+                        "design = \"latin_hypercube\" needs trials = N (N >= 2, e.g. 20); add it",
+                    ));
+                };
+                if trials < 2 {
+                    return Err(self.err(
+                        &join(f, "trials"),
+                        format!("a Latin hypercube needs at least 2 trials, got {trials}"),
+                    ));
+                }
+                DoePlan::LatinHypercube {
+                    trials,
+                    seed: d.seed.unwrap_or(1),
+                }
+            }
+            "central_composite" => {
+                foreign(&[levels, trials, seed])?;
+                DoePlan::CentralComposite
+            }
+            other => {
+                let hint = closest(other, DOE_DESIGNS)
+                    .map(|c| format!(" Did you mean \"{c}\"?"))
+                    .unwrap_or_default();
+                return Err(self.err(
+                    &join(f, "design"),
+                    format!("unknown design \"{other}\"; use \"full_factorial\" (the default), \"latin_hypercube\" or \"central_composite\".{hint}"),
+                ));
+            }
+        };
+        Ok(DoeAnalysis { plan })
+    }
+
+    /// `[analyses.optimisation]`.
+    fn optimisation(&self, o: &RawOptimisation) -> R<OptimisationAnalysis> {
+        let f = "analyses.optimisation";
+        let goal_name = o.goal.as_deref().map(str::trim).unwrap_or("weighted_sum");
+        let only = |key: &str, given: bool, owner: &str| -> R<()> {
+            if given {
+                Err(self.err(
+                    &join(f, key),
+                    format!("{key} is only used with goal = \"{owner}\", not with \"{goal_name}\"; remove it or change the goal"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let goal = match goal_name {
+            "weighted_sum" => {
+                only("objective", o.objective.is_some(), "constrained")?;
+                only("limits", o.limits.is_some(), "constrained")?;
+                let weights = match &o.weights {
+                    None => [1.0; 4],
+                    Some(w) => {
+                        let wf = join(f, "weights");
+                        if w.len() != 4 {
+                            return Err(self.err(
+                                &wf,
+                                format!("needs 4 weights [w1, w2, w3, w4], one for each of OB1-OB4, got {}", w.len()),
+                            ));
+                        }
+                        let mut out = [0.0; 4];
+                        for (k, q) in w.iter().enumerate() {
+                            out[k] = self.non_negative(q, Kind::Ratio, &at_index(&wf, k))?;
+                        }
+                        if out.iter().all(|&x| x == 0.0) {
+                            return Err(self.err(
+                                &wf,
+                                "every weight is zero; give at least one weight > 0 (default [1, 1, 1, 1])",
+                            ));
+                        }
+                        out
+                    }
+                };
+                OptimisationGoal::WeightedSum { weights }
+            }
+            "constrained" => {
+                only("weights", o.weights.is_some(), "weighted_sum")?;
+                let Some(obj) = &o.objective else {
+                    return Err(self.err(
+                        f,
+                        "goal = \"constrained\" needs objective = \"ob1\" | \"ob2\" | \"ob3\" | \"ob4\" (the objective minimised); add it",
+                    ));
+                };
+                let of = join(f, "objective");
+                let objective = match OBJECTIVES
+                    .iter()
+                    .position(|k| obj.trim().eq_ignore_ascii_case(k))
+                {
+                    Some(k) => k,
+                    None => {
+                        let hint = closest(obj.trim(), &OBJECTIVES)
+                            .map(|c| format!(" Did you mean \"{c}\"?"))
+                            .unwrap_or_default();
+                        return Err(self.err(
+                            &of,
+                            format!("unknown objective \"{}\"; use \"ob1\" (max Y of the tub barycentre), \"ob2\" (max Z), \"ob3\" (spring force) or \"ob4\" (damper force).{hint}", obj.trim()),
+                        ));
+                    }
+                };
+                let Some(l) = &o.limits else {
+                    return Err(self.err(
+                        f,
+                        "goal = \"constrained\" needs limits on the other objectives, e.g. limits = { ob1 = \"8 mm\", ob4 = \"60 N\" }; add it",
+                    ));
+                };
+                let lf = join(f, "limits");
+                let mut limits = [None; 4];
+                for (k, (q, kind)) in [
+                    (&l.ob1, Kind::Length),
+                    (&l.ob2, Kind::Length),
+                    (&l.ob3, Kind::Force),
+                    (&l.ob4, Kind::Force),
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    if let Some(q) = q {
+                        limits[k] = Some(self.positive(q, kind, &join(&lf, OBJECTIVES[k]))?);
+                    }
+                }
+                if limits.iter().all(Option::is_none) {
+                    return Err(self.err(
+                        &lf,
+                        "no limit given; limit at least one objective other than the minimised one, e.g. { ob1 = \"8 mm\" } (ob1, ob2 lengths; ob3, ob4 forces)",
+                    ));
+                }
+                if limits[objective].is_some() {
+                    let name = OBJECTIVES[objective];
+                    return Err(self.err(
+                        &join(&lf, name),
+                        format!("{name} is the objective minimised (objective = \"{name}\"); a limit on it means nothing: remove it and limit the others"),
+                    ));
+                }
+                OptimisationGoal::Constrained { objective, limits }
+            }
+            other => {
+                let hint = closest(other, &["weighted_sum", "constrained"])
+                    .map(|c| format!(" Did you mean \"{c}\"?"))
+                    .unwrap_or_default();
+                return Err(self.err(
+                    &join(f, "goal"),
+                    format!("unknown goal \"{other}\"; use \"weighted_sum\" (the default) or \"constrained\".{hint}"),
+                ));
+            }
+        };
+        let max_evaluations = o.max_evaluations.unwrap_or(60);
+        if max_evaluations < 5 {
+            return Err(self.err(
+                &join(f, "max_evaluations"),
+                format!("needs at least 5 evaluations, got {max_evaluations}; 60 is the default"),
+            ));
+        }
+        Ok(OptimisationAnalysis {
+            goal,
+            max_evaluations,
         })
     }
 
@@ -1319,6 +1763,38 @@ fn missing_name(written: &str, name: &str, what: &str, table: &str, names: &[&st
     format!("\"{written}\": there is no {what} named '{name}'; {list}{hint}")
 }
 
+/// The hot-spot search when `[analyses.hot_spots]` is left out: 15 hot spots at least
+/// 50 mm apart, the top one verified against a full static solve.
+pub(crate) const DEFAULT_HOT_SPOTS: HotSpotsAnalysis = HotSpotsAnalysis {
+    count: 15,
+    separation: 0.05,
+    verify: true,
+};
+
+/// The values `analyses.design_variable[].parameter` accepts.
+const DESIGN_PARAMETERS: &[&str] = &[
+    "spring.stiffness",
+    "damper.damping",
+    "unbalance.mass",
+    "tub.mass",
+];
+
+/// The values `analyses.doe.design` accepts.
+const DOE_DESIGNS: &[&str] = &["full_factorial", "latin_hypercube", "central_composite"];
+
+/// The objectives, as `analyses.optimisation.objective` and the keys of `limits` name them.
+const OBJECTIVES: [&str; 4] = ["ob1", "ob2", "ob3", "ob4"];
+
+/// The first damper with a viscous coefficient > 0 (a viscous damper, or a friction damper
+/// with a viscous part): its name and coefficient (N·s/m).
+fn first_viscous(dampers: &[DamperSpec]) -> Option<(&str, f64)> {
+    dampers.iter().find_map(|d| match d.law {
+        DamperLaw::Viscous { damping } => Some((d.name.as_str(), damping)),
+        DamperLaw::Friction { damping, .. } if damping > 0.0 => Some((d.name.as_str(), damping)),
+        _ => None,
+    })
+}
+
 /// DV1 = spring stiffness, DV2 = damper damping (the reference study's), each ±50 % of the
 /// first element's value; only those the machine has.
 pub(crate) fn default_design_variables(
@@ -1335,12 +1811,7 @@ pub(crate) fn default_design_variables(
             upper: 1.5 * s.stiffness,
         });
     }
-    let c = dampers.iter().find_map(|d| match d.law {
-        DamperLaw::Viscous { damping } => Some(damping),
-        DamperLaw::Friction { damping, .. } if damping > 0.0 => Some(damping),
-        _ => None,
-    });
-    if let Some(c) = c {
+    if let Some((_, c)) = first_viscous(dampers) {
         v.push(DesignVariableSpec {
             name: format!("DV{}", v.len() + 1),
             parameter: DesignParameter::DamperDamping,
