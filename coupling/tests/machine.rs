@@ -89,7 +89,7 @@ mod example {
         assert_eq!(m.springs.len(), 2);
         for s in &m.springs {
             assert!(close(s.stiffness, 7.5 / 1e-3));
-            assert_eq!(s.length, SpringLengthSpec::Preload(200.0));
+            assert_eq!(s.length, SpringLengthSpec::Preload(248.0));
         }
         assert_eq!(m.springs[0].from, Endpoint::Tub("hook_left".into()));
         assert_eq!(m.springs[0].to, Endpoint::Cabinet("spring_top_left".into()));
@@ -200,6 +200,8 @@ mod example {
             "max 1200 rpm",
             "interface points: 5",
             "transient (100 s)",
+            "hot spots (15 at least 50 mm apart, verified)",
+            "design variables: DV1 spring stiffness 3.75-11.25 N/mm (nominal 7.5), DV2 damper damping 0.075-0.225 N/(mm/s) (nominal 0.15)",
         ] {
             assert!(r.contains(w), "{w:?} in\n{r}");
         }
@@ -610,12 +612,12 @@ mod refused {
         assert_ne!(e.location.unwrap().line, l);
         let (t, l) = insert_after("modes = 20", 0, "cutoff = \"300 Hz\"");
         refused(&t, l, "cabinet.cutoff", &["not both"]);
-        let (t, l) = insert_after("preload = \"200 N\"", 1, "free_length = \"120 mm\"");
+        let (t, l) = insert_after("preload = \"248 N\"", 1, "free_length = \"120 mm\"");
         refused(&t, l, "spring[1].free_length", &["not both"]);
         let (t, l) = edit(
-            "preload = \"200 N\"",
+            "preload = \"248 N\"",
             0,
-            "free_length = \"12 cm\"\npreload = \"200 N\"",
+            "free_length = \"12 cm\"\npreload = \"248 N\"",
         );
         refused(&t, l + 1, "spring[0].preload", &["not both"]);
         let (t, l) = insert_after("damping = \"0.15 N/(mm/s)\"", 1, "friction = \"40 N\"");
@@ -852,6 +854,118 @@ damping = [0, 0, 0, "0.2 N m s/rad", 0, 0]
     }
 
     #[test]
+    fn the_study_tables_left_out_or_empty_take_their_defaults() {
+        let m = Machine::from_toml(MINIMAL, Path::new("m.toml")).unwrap();
+        let a = &m.analyses;
+        assert_eq!(
+            a.hot_spots,
+            Some(HotSpotsAnalysis {
+                count: 15,
+                separation: 0.05,
+                verify: true
+            })
+        );
+        // DV1 from the first spring; no DV2: the only damper is friction without a viscous
+        // part
+        assert_eq!(
+            a.design_variables,
+            vec![DesignVariableSpec {
+                name: "DV1".into(),
+                parameter: DesignParameter::SpringStiffness,
+                nominal: 7500.0,
+                lower: 3750.0,
+                upper: 11250.0
+            }]
+        );
+        assert!(a.design_study.is_none() && a.doe.is_none() && a.optimisation.is_none());
+        let text = MINIMAL.to_string()
+            + "\n[analyses.hot_spots]\nenabled = false\n[analyses.design_study]\n[analyses.doe]\n[analyses.optimisation]\n[[analyses.design_variable]]\nparameter = \"tub.mass\"\n";
+        let m = Machine::from_toml(&text, Path::new("m.toml")).unwrap();
+        let a = &m.analyses;
+        assert_eq!(a.hot_spots, None);
+        assert_eq!(
+            a.design_study,
+            Some(DesignStudyAnalysis {
+                levels: 5,
+                half_step_check: true
+            })
+        );
+        assert_eq!(
+            a.doe,
+            Some(DoeAnalysis {
+                plan: DoePlan::FullFactorial { levels: 3 }
+            })
+        );
+        assert_eq!(
+            a.optimisation,
+            Some(OptimisationAnalysis {
+                goal: OptimisationGoal::WeightedSum { weights: [1.0; 4] },
+                max_evaluations: 60
+            })
+        );
+        assert_eq!(
+            a.design_variables,
+            vec![DesignVariableSpec {
+                name: "DV1".into(),
+                parameter: DesignParameter::TubMass,
+                nominal: 30.0,
+                lower: 15.0,
+                upper: 45.0
+            }]
+        );
+    }
+
+    #[test]
+    fn a_design_variable_the_machine_does_not_have_is_refused() {
+        let at = |t: &str, p: &str| t.lines().position(|l| l.starts_with(p)).expect("the line") + 1;
+        let check = |text: &str, words: &[&str]| {
+            let e = Machine::from_toml(text, Path::new("m.toml")).unwrap_err();
+            let shown = e.to_string();
+            assert_eq!(
+                e.location.map(|l| l.line),
+                Some(at(text, "parameter = ")),
+                "{shown}"
+            );
+            assert_eq!(
+                e.field.as_deref(),
+                Some("analyses.design_variable[0].parameter")
+            );
+            for w in words {
+                assert!(shown.contains(w), "{w:?}: {shown}");
+            }
+        };
+        // only a friction damper without a viscous part
+        let text = MINIMAL.to_string()
+            + "\n[[analyses.design_variable]]\nparameter = \"damper.damping\"\n";
+        check(&text, &["no damper with a viscous coefficient"]);
+        // no unbalance
+        let text = MINIMAL.replace(
+            "transverse_inertia = 0.2",
+            "transverse_inertia = 0.2\nunbalance = []",
+        ) + "\n[[analyses.design_variable]]\nparameter = \"unbalance.mass\"\n";
+        check(&text, &["no unbalance"]);
+        // a friction damper with a viscous part has one
+        let text = MINIMAL.replace("friction = \"40 N\"", "friction = \"40 N\"\ndamping = 80")
+            + "\n[[analyses.design_variable]]\nparameter = \"damper.damping\"\nupper = \"200 %\"\n";
+        let m = Machine::from_toml(&text, Path::new("m.toml")).unwrap();
+        let v = &m.analyses.design_variables[0];
+        assert_eq!((v.nominal, v.lower, v.upper), (80.0, 40.0, 160.0));
+        // no design variable at all, and a study switched on
+        let text = MINIMAL.to_string() + "\n[analyses]\ndesign_variable = []\n[analyses.doe]\n";
+        let e = Machine::from_toml(&text, Path::new("m.toml")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("analyses.doe"));
+        assert_eq!(
+            e.location.map(|l| l.line),
+            Some(at(&text, "[analyses.doe]"))
+        );
+        assert!(e.message.contains("at least one design variable"), "{e}");
+        // ... which is fine with the study off
+        let text = text.replace("[analyses.doe]\n", "[analyses.doe]\nenabled = false\n");
+        let m = Machine::from_toml(&text, Path::new("m.toml")).unwrap();
+        assert!(m.analyses.design_variables.is_empty() && m.analyses.doe.is_none());
+    }
+
+    #[test]
     fn a_reduced_body_may_leave_interface_locations_to_the_file() {
         let text = MINIMAL
             .replace("mesh = \"cab.msh\"", "reduced_body = \"cab.dvb\"")
@@ -921,6 +1035,11 @@ mod coverage {
             "[analyses.frf]",
             "[[analyses.frf.sweep]]",
             "[analyses.transient]",
+            "[analyses.hot_spots]",
+            "[[analyses.design_variable]]",
+            "[analyses.design_study]",
+            "[analyses.doe]",
+            "[analyses.optimisation]",
         ] {
             let (text, _) = insert_after(header, 0, probe);
             for key in allowed_in(&text) {
@@ -937,7 +1056,20 @@ mod coverage {
         let keys = allowed_in(&lines.join("\n"));
         assert_eq!(keys, ["group", "mass", "inertia"]);
         assert!(keys.iter().all(|k| documented(k)));
-        assert_eq!(tables, 15);
+        assert_eq!(tables, 20);
+        // the keys of the inline table `limits`
+        let (text, _) = edit("goal = \"weighted_sum\"", 0, "goal = \"constrained\"");
+        let text = text
+            .replace("weights = [1, 1, 1, 1]", "objective = \"ob3\"")
+            .replace(
+                "max_evaluations = 60",
+                "max_evaluations = 60\nlimits = { zz_probe = 1 }",
+            );
+        let keys = allowed_in(&text);
+        assert_eq!(keys, ["ob1", "ob2", "ob3", "ob4"]);
+        for k in keys {
+            assert!(EXAMPLE.contains(&format!("`{k}`")), "{k}");
+        }
     }
 
     #[test]
@@ -966,5 +1098,544 @@ mod coverage {
                 .any(|(f, _)| f == "analyses.frf.sweep[1].values[2]")
         );
         assert!(m.spans.len() > 200, "{}", m.spans.len());
+    }
+}
+
+/// Issue 7: hot spots, design variables and the design-study analyses.
+mod studies {
+    use super::*;
+
+    /// The example with every `enabled = false` (the three study tables) switched on.
+    fn all_enabled(text: &str) -> String {
+        text.replace("enabled = false", "enabled = true")
+    }
+
+    #[test]
+    fn the_example_gives_the_reference_study_bounds() {
+        let m = parse(EXAMPLE).unwrap();
+        let a = &m.analyses;
+        assert_eq!(
+            a.hot_spots,
+            Some(HotSpotsAnalysis {
+                count: 15,
+                separation: 0.05,
+                verify: true
+            })
+        );
+        let dv = &a.design_variables;
+        assert_eq!(dv.len(), 2);
+        assert_eq!(
+            (dv[0].name.as_str(), dv[0].parameter),
+            ("DV1", DesignParameter::SpringStiffness)
+        );
+        // 3.75 N/mm = 3.75 N / 1e-3 m; the reference study's Table 3: 7.5 N/mm +-50 %
+        assert!(close(dv[0].nominal, 7500.0), "{}", dv[0].nominal);
+        assert!(close(dv[0].lower, 3750.0), "{}", dv[0].lower);
+        assert!(close(dv[0].upper, 11250.0), "{}", dv[0].upper);
+        assert_eq!(
+            (dv[1].name.as_str(), dv[1].parameter),
+            ("DV2", DesignParameter::DamperDamping)
+        );
+        // 0.075 N/(mm/s) = 0.075 N / (1e-3 m/s); Table 4: 0.15 N/(mm/s) +-50 %
+        assert!(close(dv[1].nominal, 150.0), "{}", dv[1].nominal);
+        assert!(close(dv[1].lower, 75.0), "{}", dv[1].lower);
+        assert!(close(dv[1].upper, 225.0), "{}", dv[1].upper);
+        // the same as the defaults the file would get without the tables
+        let defaults: Vec<(f64, f64, f64)> = dv
+            .iter()
+            .map(|v| (v.nominal, 0.5 * v.nominal, 1.5 * v.nominal))
+            .collect();
+        for (v, (n, lo, hi)) in dv.iter().zip(defaults) {
+            assert!(close(v.nominal, n) && close(v.lower, lo) && close(v.upper, hi));
+        }
+        // off in the default run
+        assert!(a.design_study.is_none() && a.doe.is_none() && a.optimisation.is_none());
+    }
+
+    #[test]
+    fn switched_on_the_example_studies_take_their_settings() {
+        let m = parse(&all_enabled(EXAMPLE)).unwrap();
+        let a = &m.analyses;
+        assert_eq!(
+            a.design_study,
+            Some(DesignStudyAnalysis {
+                levels: 5,
+                half_step_check: true
+            })
+        );
+        assert_eq!(
+            a.doe,
+            Some(DoeAnalysis {
+                plan: DoePlan::FullFactorial { levels: 3 }
+            })
+        );
+        assert_eq!(
+            a.optimisation,
+            Some(OptimisationAnalysis {
+                goal: OptimisationGoal::WeightedSum { weights: [1.0; 4] },
+                max_evaluations: 60
+            })
+        );
+        let r = m.check_report();
+        for w in [
+            "design study (5 levels)",
+            "doe (full factorial, 3 levels)",
+            "optimisation (weighted sum, at most 60 evaluations)",
+        ] {
+            assert!(r.contains(w), "{w:?} in\n{r}");
+        }
+        // hot spots switched off
+        let t = EXAMPLE.replacen(
+            "[analyses.hot_spots]\nenabled = true",
+            "[analyses.hot_spots]\nenabled = false",
+            1,
+        );
+        assert_ne!(t, EXAMPLE);
+        assert_eq!(parse(&t).unwrap().analyses.hot_spots, None);
+    }
+
+    #[test]
+    fn percentages_resolve_against_the_nominal_value() {
+        let t = EXAMPLE
+            .replace("lower = \"3.75 N/mm\"", "lower = \"50 %\"")
+            .replace("upper = \"11.25 N/mm\"", "upper = \"150%\"")
+            .replace("lower = \"0.075 N/(mm/s)\"", "lower = \"40 %\"")
+            .replace("upper = \"0.225 N/(mm/s)\"", "upper = 200");
+        let dv = parse(&t).unwrap().analyses.design_variables;
+        assert!(close(dv[0].lower, 0.5 * 7500.0) && close(dv[0].upper, 1.5 * 7500.0));
+        assert!(close(dv[1].lower, 0.4 * 150.0), "{}", dv[1].lower);
+        assert!(close(dv[1].upper, 200.0), "a bare number is SI");
+        // tub and unbalance masses, with the default bounds and a percentage
+        let t = EXAMPLE
+            .replace(
+                "name = \"DV1\"\nparameter = \"spring.stiffness\"",
+                "parameter = \"tub.mass\"",
+            )
+            .replace("lower = \"3.75 N/mm\"", "lower = \"80 %\"")
+            .replace("upper = \"11.25 N/mm\"", "upper = \"40 kg\"")
+            .replace(
+                "name = \"DV2\"\nparameter = \"damper.damping\"",
+                "name = \"mu\"\nparameter = \"unbalance.mass\"",
+            )
+            .replace("lower = \"0.075 N/(mm/s)\"", "")
+            .replace("upper = \"0.225 N/(mm/s)\"", "");
+        let dv = parse(&t).unwrap().analyses.design_variables;
+        assert_eq!(dv[0].parameter, DesignParameter::TubMass);
+        assert!(close(dv[0].nominal, 35.0) && close(dv[0].lower, 0.8 * 35.0));
+        assert!(close(dv[0].upper, 40.0));
+        assert_eq!(dv[0].name, "DV1", "default name by position");
+        assert_eq!(dv[1].name, "mu");
+        assert_eq!(dv[1].parameter, DesignParameter::UnbalanceMass);
+        assert!(close(dv[1].nominal, 0.3));
+        assert!(close(dv[1].lower, 0.5 * 0.3) && close(dv[1].upper, 1.5 * 0.3));
+    }
+
+    #[test]
+    fn bad_hot_spot_settings() {
+        let (t, l) = edit("count = 15", 0, "count = 0");
+        refused(&t, l, "analyses.hot_spots.count", &["at least 1"]);
+        let (t, l) = edit("count = 15", 0, "count = -3");
+        refused(
+            &t,
+            l,
+            "analyses.hot_spots.count",
+            &["wrong type", "whole number"],
+        );
+        let (t, l) = edit("separation = \"50 mm\"", 0, "separation = \"-5 mm\"");
+        refused(&t, l, "analyses.hot_spots.separation", &["must be >= 0"]);
+        let (t, l) = edit("separation = \"50 mm\"", 0, "separation = \"50 N\"");
+        refused(
+            &t,
+            l,
+            "analyses.hot_spots.separation",
+            &["length is expected"],
+        );
+        let (t, l) = edit("count = 15", 0, "counts = 15");
+        refused(
+            &t,
+            l,
+            "analyses.hot_spots.counts",
+            &["Did you mean `count`?"],
+        );
+        // checked even when switched off
+        let t = EXAMPLE
+            .replacen(
+                "[analyses.hot_spots]\nenabled = true",
+                "[analyses.hot_spots]\nenabled = false",
+                1,
+            )
+            .replace("count = 15", "count = 0");
+        refused(
+            &t,
+            line_of(&t, "count = 0", 0),
+            "analyses.hot_spots.count",
+            &["at least 1"],
+        );
+    }
+
+    #[test]
+    fn bad_design_variables() {
+        let f0 = "analyses.design_variable[0]";
+        let f1 = "analyses.design_variable[1]";
+        let (t, l) = edit(
+            "parameter = \"spring.stiffness\"",
+            1,
+            "parameter = \"spring.stifness\"",
+        );
+        refused(
+            &t,
+            l,
+            &format!("{f0}.parameter"),
+            &[
+                "unknown design parameter",
+                "Did you mean \"spring.stiffness\"?",
+            ],
+        );
+        let (t, l) = edit(
+            "parameter = \"spring.stiffness\"",
+            1,
+            "parameter = \"drum.mass\"",
+        );
+        refused(
+            &t,
+            l,
+            &format!("{f0}.parameter"),
+            &["\"spring.stiffness\", \"damper.damping\", \"unbalance.mass\", \"tub.mass\""],
+        );
+        let (t, l) = edit(
+            "parameter = \"damper.damping\"",
+            1,
+            "parameter = \"spring.stiffness\"",
+        );
+        refused(
+            &t,
+            l,
+            &format!("{f1}.parameter"),
+            &["already design variable DV1"],
+        );
+        let (t, l) = edit("name = \"DV2\"", 0, "name = \"DV1\"");
+        refused(
+            &t,
+            l,
+            &format!("{f1}.name"),
+            &["duplicate design variable name 'DV1'"],
+        );
+        // a default name taken by an explicit one: at the table
+        let (t, _) = edit("name = \"DV1\"", 0, "name = \"DV2\"");
+        let t = t.replace(
+            "name = \"DV2\"\nparameter = \"damper.damping\"",
+            "parameter = \"damper.damping\"",
+        );
+        refused(
+            &t,
+            line_of(&t, "[[analyses.design_variable]]", 1),
+            f1,
+            &["duplicate", "'DV2'"],
+        );
+        let (t, l) = edit("lower = \"3.75 N/mm\"", 0, "lower = \"8 N/mm\"");
+        refused(
+            &t,
+            l,
+            &format!("{f0}.lower"),
+            &["0 < lower < nominal < upper", "7500 N/m", "not below"],
+        );
+        let (t, l) = edit("upper = \"11.25 N/mm\"", 0, "upper = \"7 N/mm\"");
+        refused(
+            &t,
+            l,
+            &format!("{f0}.upper"),
+            &["0 < lower < nominal < upper", "not above"],
+        );
+        let (t, l) = edit("upper = \"11.25 N/mm\"", 0, "upper = \"100 %\"");
+        refused(&t, l, &format!("{f0}.upper"), &["not above"]);
+        let (t, l) = edit("lower = \"3.75 N/mm\"", 0, "lower = \"0 %\"");
+        refused(&t, l, &format!("{f0}.lower"), &["got lower = 0"]);
+        let (t, l) = edit("lower = \"3.75 N/mm\"", 0, "lower = -1");
+        refused(&t, l, &format!("{f0}.lower"), &["0 < lower"]);
+        let (t, l) = edit("lower = \"3.75 N/mm\"", 0, "lower = \"0.1 N/(mm/s)\"");
+        refused(
+            &t,
+            l,
+            &format!("{f0}.lower"),
+            &["stiffness is expected", "percentage"],
+        );
+        let (t, l) = edit("lower = \"0.075 N/(mm/s)\"", 0, "lower = \"half %\"");
+        refused(&t, l, &format!("{f1}.lower"), &["not a number", "\"50 %\""]);
+        let (t, l) = insert_after("parameter = \"damper.damping\"", 1, "step = 2");
+        refused(
+            &t,
+            l,
+            &format!("{f1}.step"),
+            &["name, parameter, lower, upper"],
+        );
+        let (t, _) = edit("parameter = \"damper.damping\"", 1, "");
+        refused(
+            &t,
+            line_of(&t, "[[analyses.design_variable]]", 1),
+            f1,
+            &["required key `parameter`"],
+        );
+        let (t, l) = insert_after("[analyses]", 0, "design_variables = []");
+        refused(
+            &t,
+            l,
+            "analyses.design_variables",
+            &["Did you mean `design_variable`?"],
+        );
+    }
+
+    #[test]
+    fn bad_design_study_and_doe() {
+        let (t, l) = edit("levels = 5", 0, "levels = 2");
+        refused(&t, l, "analyses.design_study.levels", &["at least 3"]);
+        let (t, l) = insert_after("half_step_check", 0, "steps = 3");
+        refused(
+            &t,
+            l,
+            "analyses.design_study.steps",
+            &["enabled, levels, half_step_check"],
+        );
+        let f = "analyses.doe";
+        let (t, l) = edit("levels = 3", 0, "levels = 1");
+        refused(&t, l, &format!("{f}.levels"), &["at least 2"]);
+        let (t, l) = insert_after("levels = 3", 0, "trials = 9");
+        refused(
+            &t,
+            l,
+            &format!("{f}.trials"),
+            &[
+                "only used with design = \"latin_hypercube\"",
+                "not with \"full_factorial\"",
+            ],
+        );
+        let (t, _) = edit(
+            "design = \"full_factorial\"",
+            0,
+            "design = \"latin_hypercube\"",
+        );
+        refused(
+            &t,
+            line_of(&t, "levels = 3", 0),
+            &format!("{f}.levels"),
+            &["only used with design = \"full_factorial\""],
+        );
+        let t = t.replace("levels = 3\n", "");
+        refused(
+            &t,
+            line_of(&t, "[analyses.doe]", 0),
+            f,
+            &["needs trials = N"],
+        );
+        let t2 = t.replacen(
+            "design = \"latin_hypercube\"",
+            "design = \"latin_hypercube\"\ntrials = 1",
+            1,
+        );
+        refused(
+            &t2,
+            line_of(&t2, "trials = 1", 0),
+            &format!("{f}.trials"),
+            &["at least 2"],
+        );
+        let t2 = t.replacen(
+            "design = \"latin_hypercube\"",
+            "design = \"latin_hypercube\"\ntrials = 20\nseed = 7",
+            1,
+        );
+        let doe = parse(&all_enabled(&t2)).unwrap().analyses.doe;
+        assert_eq!(
+            doe,
+            Some(DoeAnalysis {
+                plan: DoePlan::LatinHypercube {
+                    trials: 20,
+                    seed: 7
+                }
+            })
+        );
+        let t2 = t.replacen(
+            "design = \"latin_hypercube\"",
+            "design = \"latin_hypercube\"\ntrials = 20",
+            1,
+        );
+        let doe = parse(&all_enabled(&t2)).unwrap().analyses.doe;
+        assert_eq!(
+            doe,
+            Some(DoeAnalysis {
+                plan: DoePlan::LatinHypercube {
+                    trials: 20,
+                    seed: 1
+                }
+            })
+        );
+        let (t, _) = edit(
+            "design = \"full_factorial\"",
+            0,
+            "design = \"central_composite\"",
+        );
+        refused(
+            &t,
+            line_of(&t, "levels = 3", 0),
+            &format!("{f}.levels"),
+            &["only used with design = \"full_factorial\""],
+        );
+        let t = t.replace("levels = 3\n", "");
+        let doe = parse(&all_enabled(&t)).unwrap().analyses.doe;
+        assert_eq!(
+            doe,
+            Some(DoeAnalysis {
+                plan: DoePlan::CentralComposite
+            })
+        );
+        let (t, l) = edit(
+            "design = \"full_factorial\"",
+            0,
+            "design = \"full_factorail\"",
+        );
+        refused(
+            &t,
+            l,
+            &format!("{f}.design"),
+            &["unknown design", "Did you mean \"full_factorial\"?"],
+        );
+        let (t, l) = edit("design = \"full_factorial\"", 0, "design = \"box_behnken\"");
+        refused(
+            &t,
+            l,
+            &format!("{f}.design"),
+            &["\"latin_hypercube\"", "\"central_composite\""],
+        );
+    }
+
+    #[test]
+    fn bad_optimisation_settings() {
+        let f = "analyses.optimisation";
+        let (t, l) = edit("[analyses.optimisation]", 0, "[analyses.optimization]");
+        refused(
+            &t,
+            l,
+            "analyses.optimization",
+            &["unknown key `optimization`", "Did you mean `optimisation`?"],
+        );
+        let (t, l) = edit("weights = [1, 1, 1, 1]", 0, "weights = [1, 1, 1]");
+        refused(&t, l, &format!("{f}.weights"), &["needs 4 weights"]);
+        let (t, l) = edit("weights = [1, 1, 1, 1]", 0, "weights = [0, 0, 0, 0]");
+        refused(&t, l, &format!("{f}.weights"), &["every weight is zero"]);
+        let (t, l) = edit("weights = [1, 1, 1, 1]", 0, "weights = [1, -1, 1, 1]");
+        refused(&t, l, &format!("{f}.weights[1]"), &["must be >= 0"]);
+        let (t, l) = edit(
+            "weights = [1, 1, 1, 1]",
+            0,
+            "weights = [1, 1, 1, 1]\nobjective = \"ob3\"",
+        );
+        refused(
+            &t,
+            l + 1,
+            &format!("{f}.objective"),
+            &["only used with goal = \"constrained\""],
+        );
+        let (t, l) = edit("max_evaluations = 60", 0, "max_evaluations = 4");
+        refused(&t, l, &format!("{f}.max_evaluations"), &["at least 5"]);
+        let (t, l) = edit("goal = \"weighted_sum\"", 0, "goal = \"pareto\"");
+        refused(
+            &t,
+            l,
+            &format!("{f}.goal"),
+            &["unknown goal", "\"constrained\""],
+        );
+        // constrained
+        let (t, _) = edit("goal = \"weighted_sum\"", 0, "goal = \"constrained\"");
+        refused(
+            &t,
+            line_of(&t, "weights = ", 0),
+            &format!("{f}.weights"),
+            &["only used with goal = \"weighted_sum\""],
+        );
+        let t = t.replace(
+            "weights = [1, 1, 1, 1]        # (optional) OB1-OB4; default [1, 1, 1, 1]\n",
+            "",
+        );
+        refused(
+            &t,
+            line_of(&t, "[analyses.optimisation]", 0),
+            f,
+            &["needs objective = "],
+        );
+        let with = |extra: &str| {
+            t.replace(
+                "goal = \"constrained\"\n",
+                &format!("goal = \"constrained\"\n{extra}\n"),
+            )
+        };
+        let t2 = with("objective = \"ob3\"");
+        refused(
+            &t2,
+            line_of(&t2, "[analyses.optimisation]", 0),
+            f,
+            &["needs limits"],
+        );
+        let t2 = with("objective = \"ob5\"\nlimits = { ob1 = \"8 mm\" }");
+        refused(
+            &t2,
+            line_of(&t2, "objective = ", 0),
+            &format!("{f}.objective"),
+            &["unknown objective \"ob5\""],
+        );
+        let t2 = with("objective = \"ob3\"\nlimits = { ob1 = \"8 N\" }");
+        refused(
+            &t2,
+            line_of(&t2, "limits = ", 0),
+            &format!("{f}.limits.ob1"),
+            &["length is expected"],
+        );
+        let t2 = with("objective = \"ob3\"\nlimits = { ob4 = \"60 mm\" }");
+        refused(
+            &t2,
+            line_of(&t2, "limits = ", 0),
+            &format!("{f}.limits.ob4"),
+            &["force is expected"],
+        );
+        let t2 = with("objective = \"ob3\"\nlimits = { ob3 = \"60 N\" }");
+        refused(
+            &t2,
+            line_of(&t2, "limits = ", 0),
+            &format!("{f}.limits.ob3"),
+            &["objective minimised"],
+        );
+        let t2 = with("objective = \"ob3\"\nlimits = {}");
+        refused(
+            &t2,
+            line_of(&t2, "limits = ", 0),
+            &format!("{f}.limits"),
+            &["at least one"],
+        );
+        let t2 = with("objective = \"ob3\"\nlimits = { ob1 = \"-8 mm\" }");
+        refused(
+            &t2,
+            line_of(&t2, "limits = ", 0),
+            &format!("{f}.limits.ob1"),
+            &["must be > 0"],
+        );
+        let t2 = with("objective = \"ob3\"\nlimits = { ob5 = 1 }");
+        refused(
+            &t2,
+            line_of(&t2, "limits = ", 0),
+            "ob5",
+            &["unknown key `ob5`", "ob1, ob2, ob3, ob4"],
+        );
+        let t2 = with("objective = \"OB3\"\nlimits = { ob1 = \"8 mm\", ob4 = \"60 N\" }");
+        let o = parse(&all_enabled(&t2))
+            .unwrap()
+            .analyses
+            .optimisation
+            .unwrap();
+        assert_eq!(
+            o.goal,
+            OptimisationGoal::Constrained {
+                objective: 2,
+                limits: [Some(8e-3), None, None, Some(60.0)]
+            }
+        );
+        let r = parse(&all_enabled(&t2)).unwrap().check_report();
+        assert!(r.contains("optimisation (minimise OB3 under limits"), "{r}");
     }
 }

@@ -161,12 +161,14 @@ impl Machine {
                     DesignParameter::UnbalanceMass => ("unbalance mass", "kg", 1.0),
                     DesignParameter::TubMass => ("tub mass", "kg", 1.0),
                 };
+                // 9 decimals: 3750 N/m shows as 3.75 N/mm, not 3.7500000000000004
+                let shown = |x: f64| (x * scale * 1e9).round() / 1e9;
                 format!(
                     "{} {what} {}-{} {unit} (nominal {})",
                     v.name,
-                    v.lower * scale,
-                    v.upper * scale,
-                    v.nominal * scale
+                    shown(v.lower),
+                    shown(v.upper),
+                    shown(v.nominal)
                 )
             })
             .collect();
