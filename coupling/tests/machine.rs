@@ -1195,6 +1195,42 @@ mod studies {
     }
 
     #[test]
+    fn tables_can_be_forced_on_for_couple_run_only() {
+        let tables = ["design_study", "doe", "optimisation"];
+        // the example's own settings, not the defaults: change them to tell them apart
+        let t = EXAMPLE
+            .replace("levels = 5", "levels = 7")
+            .replace("weights = [1, 1, 1, 1]", "weights = [2, 0, 1, 1]");
+        let m = Machine::from_toml_enabling(&t, Path::new("m.toml"), &tables).unwrap();
+        let a = &m.analyses;
+        assert_eq!(a.design_study.map(|d| d.levels), Some(7));
+        assert_eq!(
+            a.doe,
+            Some(DoeAnalysis {
+                plan: DoePlan::FullFactorial { levels: 3 }
+            })
+        );
+        assert_eq!(
+            a.optimisation.as_ref().map(|o| o.goal.clone()),
+            Some(OptimisationGoal::WeightedSum {
+                weights: [2.0, 0.0, 1.0, 1.0]
+            })
+        );
+        // without forcing, the same file keeps them off; a table left out stays absent
+        let m = Machine::from_toml(&t, Path::new("m.toml")).unwrap();
+        assert!(m.analyses.design_study.is_none() && m.analyses.doe.is_none());
+        let m = Machine::load_enabling(&example_path(), &["doe"]).unwrap();
+        assert!(m.analyses.doe.is_some() && m.analyses.design_study.is_none());
+        let t = EXAMPLE.replace(
+            "[analyses.transient]\nenabled = true",
+            "[analyses.transient]\nenabled = false",
+        );
+        assert_ne!(t, EXAMPLE);
+        let m = Machine::from_toml_enabling(&t, Path::new("m.toml"), &["transient"]).unwrap();
+        assert!(m.analyses.transient.is_some());
+    }
+
+    #[test]
     fn percentages_resolve_against_the_nominal_value() {
         let t = EXAMPLE
             .replace("lower = \"3.75 N/mm\"", "lower = \"50 %\"")

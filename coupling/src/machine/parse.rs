@@ -22,6 +22,24 @@ impl Machine {
     /// unknown keys (with the allowed ones and the closest), wrong types, missing keys,
     /// units of the wrong dimension, values out of range, names that do not exist.
     pub fn from_toml(text: &str, path: &Path) -> Result<Machine, MachineError> {
+        Machine::from_toml_enabling(text, path, &[])
+    }
+
+    /// As [`Machine::from_toml`], but the tables `[analyses.NAME]` named in `tables`
+    /// (`"modes"`, `"frf"`, `"transient"`, `"hot_spots"`, `"design_study"`, `"doe"`,
+    /// `"optimisation"`) that the file gives are resolved as if they said `enabled = true`,
+    /// so `couple run --only doe` runs the file's own `[analyses.doe]` settings even when
+    /// the table is switched off for the default run. A table the file leaves out stays
+    /// at its documented default (for the studies: absent, `None`); other names have no
+    /// effect.
+    ///
+    /// # Errors
+    /// As [`Machine::from_toml`].
+    pub fn from_toml_enabling(
+        text: &str,
+        path: &Path,
+        tables: &[&str],
+    ) -> Result<Machine, MachineError> {
         let lines = LineIndex::new(text);
         let syntax = |e: toml::de::Error| {
             // the recoverable parse keeps what it could read: find the field from it
@@ -54,6 +72,7 @@ impl Machine {
         let cx = Cx {
             file: path,
             spans: &spans,
+            force_enabled: tables,
         };
         let folder = path.parent().unwrap_or(Path::new(""));
         let stem = path
@@ -68,13 +87,22 @@ impl Machine {
     /// # Errors
     /// [`MachineError`] also when the file cannot be read.
     pub fn load(path: &Path) -> Result<Machine, MachineError> {
+        Machine::load_enabling(path, &[])
+    }
+
+    /// Read and parse a machine file with some analysis tables forced on (see
+    /// [`Machine::from_toml_enabling`]).
+    ///
+    /// # Errors
+    /// [`MachineError`] also when the file cannot be read.
+    pub fn load_enabling(path: &Path, tables: &[&str]) -> Result<Machine, MachineError> {
         let text = std::fs::read_to_string(path).map_err(|e| MachineError {
             file: path.to_path_buf(),
             location: None,
             field: None,
             message: format!("cannot read the machine file: {e}"),
         })?;
-        Machine::from_toml(&text, path)
+        Machine::from_toml_enabling(&text, path, tables)
     }
 }
 

@@ -28,10 +28,12 @@ pub(crate) const STANDARD_GRAVITY: f64 = 9.80665;
 /// Default velocity scale of a friction damper (m/s).
 pub(crate) const DEFAULT_VELOCITY_SCALE: f64 = 2e-3;
 
-/// The resolve context: the file (for messages) and where its keys are.
+/// The resolve context: the file (for messages), where its keys are, and the
+/// `[analyses.X]` tables to resolve as if `enabled = true` ([`Machine::from_toml_enabling`]).
 pub(crate) struct Cx<'a> {
     pub file: &'a Path,
     pub spans: &'a Spans,
+    pub force_enabled: &'a [&'a str],
 }
 
 /// A unit kind the units module does not have, written as a base kind times a unit:
@@ -1091,8 +1093,10 @@ impl Cx<'_> {
 
     // ------------------------------------------------------------------ analyses
 
-    fn enabled(&self, e: Option<bool>) -> bool {
-        e.unwrap_or(true)
+    /// Whether the table `analyses.{table}`, given in the file, is switched on: its
+    /// `enabled` (default true), unless the caller forces it on.
+    fn enabled(&self, table: &str, e: Option<bool>) -> bool {
+        self.force_enabled.contains(&table) || e.unwrap_or(true)
     }
 
     fn analyses(
@@ -1104,7 +1108,7 @@ impl Cx<'_> {
         drum: &DrumSpec,
     ) -> R<Analyses> {
         let modes = match a.and_then(|a| a.modes.as_ref()) {
-            Some(m) if !self.enabled(m.enabled) => None,
+            Some(m) if !self.enabled("modes", m.enabled) => None,
             m => Some(ModesAnalysis {
                 max_frequency_hz: match m.and_then(|m| m.max_frequency.as_ref()) {
                     Some(f) => self.positive(f, Kind::Frequency, "analyses.modes.max_frequency")?,
@@ -1113,11 +1117,11 @@ impl Cx<'_> {
             }),
         };
         let frf = match a.and_then(|a| a.frf.as_ref()) {
-            Some(f) if !self.enabled(f.enabled) => None,
+            Some(f) if !self.enabled("frf", f.enabled) => None,
             f => Some(self.frf(f, springs, dampers)?),
         };
         let transient = match a.and_then(|a| a.transient.as_ref()) {
-            Some(t) if !self.enabled(t.enabled) => None,
+            Some(t) if !self.enabled("transient", t.enabled) => None,
             t => Some(self.transient(t)?),
         };
         // the issue-7 tables are checked even when disabled (`couple run --only` runs them)
@@ -1125,7 +1129,7 @@ impl Cx<'_> {
             None => Some(DEFAULT_HOT_SPOTS),
             Some(h) => {
                 let spec = self.hot_spots(h)?;
-                self.enabled(h.enabled).then_some(spec)
+                self.enabled("hot_spots", h.enabled).then_some(spec)
             }
         };
         let design_variables = self.design_variables(
@@ -1139,21 +1143,21 @@ impl Cx<'_> {
             None => None,
             Some(s) => {
                 let spec = self.design_study(s)?;
-                self.enabled(s.enabled).then_some(spec)
+                self.enabled("design_study", s.enabled).then_some(spec)
             }
         };
         let doe = match a.and_then(|a| a.doe.as_ref()) {
             None => None,
             Some(d) => {
                 let spec = self.doe(d)?;
-                self.enabled(d.enabled).then_some(spec)
+                self.enabled("doe", d.enabled).then_some(spec)
             }
         };
         let optimisation = match a.and_then(|a| a.optimisation.as_ref()) {
             None => None,
             Some(o) => {
                 let spec = self.optimisation(o)?;
-                self.enabled(o.enabled).then_some(spec)
+                self.enabled("optimisation", o.enabled).then_some(spec)
             }
         };
         if design_variables.is_empty() {
