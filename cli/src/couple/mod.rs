@@ -39,8 +39,9 @@ enum CoupleCommand {
         /// Output folder (replaced as a whole when the run succeeds).
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Run only these analyses: modes, frf, transient, rigid, shapes (repeatable or
-        /// comma-separated).
+        /// Run only these analyses: modes, frf, transient, rigid, shapes, hot_spots,
+        /// design_study, doe, optimisation (repeatable or comma-separated; a table of the file
+        /// with `enabled = false` runs when named here).
         #[arg(long, value_delimiter = ',', num_args = 1..)]
         only: Vec<String>,
         /// Folder of cached cabinet reductions (default: $DRUMVIB_CACHE, else
@@ -108,8 +109,8 @@ impl Progress for Bar {
     }
 }
 
-fn load(path: &Path) -> anyhow::Result<Machine> {
-    Ok(Machine::load(path)?)
+fn load(path: &Path, enabling: &[&str]) -> anyhow::Result<Machine> {
+    Ok(Machine::load_enabling(path, enabling)?)
 }
 
 fn mm(v: f64) -> String {
@@ -302,7 +303,10 @@ fn run(
             }
         );
     }
-    let m = load(&path)?;
+    // `--only design_study` runs the file's [analyses.design_study] even if it says
+    // `enabled = false`
+    let enabling: Vec<&str> = only.iter().map(|s| s.trim()).collect();
+    let m = load(&path, &enabling)?;
     let only = if only.is_empty() {
         None
     } else {
@@ -344,7 +348,7 @@ fn run(
 }
 
 fn check(path: &Path) -> anyhow::Result<()> {
-    let m = load(path)?;
+    let m = load(path, &[])?;
     let mut report = m.check_report();
     if !report.ends_with('\n') {
         report.push('\n');
