@@ -781,3 +781,81 @@ fn symbolic_is_reused_across_shifts() {
         assert_eq!(f.inertia().negative, idx + 1);
     }
 }
+
+/// The Craig–Bampton path hands the `LLᵀ` of `K` at σ = 0 (already used for its constraint
+/// modes) to the Lanczos instead of factoring again: same start block and iteration, so the
+/// same modes as a fresh solve at σ = 0, and one factorisation fewer.
+#[test]
+fn given_factor_gives_the_same_modes_as_a_fresh_solve() {
+    use fem::eigen::{solve_sparse_with_factor, solve_sparse_with_symbolic};
+    let (k, m, exact) = fe2d(20);
+    let p = EigenParams {
+        n_modes: 12,
+        shift: Some(0.0),
+        ..Default::default()
+    };
+    let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::SupervariableAmd).unwrap();
+    let fresh = solve_sparse_with_symbolic(&sym, k.as_ref(), m.as_ref(), &p).unwrap();
+    let f0 = sym
+        .factor(
+            k.as_ref(),
+            m.as_ref(),
+            0.0,
+            FactorKind::Llt,
+            1e-13,
+            Par::Seq,
+        )
+        .unwrap();
+    // the shift comes from the factor, whatever params.shift says
+    let q = EigenParams {
+        shift: Some(123.0),
+        ..p.clone()
+    };
+    let given = solve_sparse_with_factor(&sym, f0, k.as_ref(), m.as_ref(), &q).unwrap();
+    assert_eq!(given.eigenvalues.len(), fresh.eigenvalues.len());
+    for (a, b) in given.eigenvalues.iter().zip(&fresh.eigenvalues) {
+        assert!(rel(*a, *b) <= 1e-10, "{a} vs {b}");
+    }
+    for (a, e) in given.eigenvalues.iter().zip(&exact) {
+        assert!(rel(*a, *e) <= 1e-9, "{a} vs closed form {e}");
+    }
+    // shapes agree up to sign (the spectrum of this grid has double eigenvalues: compare the
+    // projector onto each cluster instead of single vectors)
+    let n = k.nrows();
+    let g = &given.vectors;
+    let f = &fresh.vectors;
+    let mut i = 0;
+    while i < g.ncols() {
+        let mut j = i + 1;
+        while j < g.ncols() && rel(given.eigenvalues[j], given.eigenvalues[i]) < 1e-6 {
+            j += 1;
+        }
+        let pg = g.subcols(i, j - i) * g.subcols(i, j - i).transpose();
+        let pf = f.subcols(i, j - i) * f.subcols(i, j - i).transpose();
+        let d = (&pg - &pf).norm_max();
+        assert!(
+            d <= 1e-8 * pf.norm_max(),
+            "cluster {i}..{j}: projectors differ by {d:e}"
+        );
+        i = j;
+    }
+    assert_eq!(n, g.nrows());
+    check_solution(&k, &m, &given, 1e-8);
+    assert_eq!(given.info.factorizations + 1, fresh.info.factorizations);
+    // a factor of another analysis is refused
+    let other = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Amd).unwrap();
+    let f1 = other
+        .factor(
+            k.as_ref(),
+            m.as_ref(),
+            0.0,
+            FactorKind::Llt,
+            1e-13,
+            Par::Seq,
+        )
+        .unwrap();
+    assert!(matches!(
+        solve_sparse_with_factor(&sym, f1, k.as_ref(), m.as_ref(), &p),
+        Err(EigenError::InvalidParameter { name: "factor", .. })
+    ));
+}

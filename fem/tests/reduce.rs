@@ -651,3 +651,51 @@ fn cabinet_37k_reduction_timing() {
             .collect::<Vec<_>>()
     );
 }
+
+/// With more than 24 shapes the stress modes are built from each element's linear stress map
+/// (24 unit displacements) instead of one element evaluation per shape: the two must agree to
+/// round-off (stored as f32) with direct evaluations of every shape.
+#[test]
+fn stress_modes_by_element_operator_equal_direct_evaluation() {
+    use fem::reduce::stress_modes;
+    let (model, _) = cabinet_model();
+    let nf = 6 * model.mesh.nodes.len();
+    let mut seed = 0x51A7_u64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let nm = 30;
+    let shapes = Mat::<f64>::from_fn(nf, nm, |i, _| {
+        // displacements of mm and rotations of mrad, as in a mode shape
+        if i % 6 < 3 {
+            1e-3 * rnd()
+        } else {
+            1e-2 * rnd()
+        }
+    });
+    let sm = stress_modes(&model, shapes.as_ref());
+    let ne = model.elements.len();
+    assert_eq!(sm.n_modes, nm);
+    let mut worst = 0.0f64;
+    for i in [0usize, 7, 29] {
+        let u: Vec<f64> = shapes.col(i).iter().copied().collect();
+        let mut scale = 0.0f64;
+        let mut err = 0.0f64;
+        for e in 0..ne {
+            let d = components(&element_stress(&model, e, &u));
+            let mut q = vec![0.0; nm];
+            q[i] = 1.0;
+            let s = sm.superpose(e, &q);
+            for c in 0..6 {
+                scale = scale.max(d[c].abs());
+                err = err.max((s[c] - d[c]).abs());
+            }
+        }
+        worst = worst.max(err / scale);
+    }
+    // f32 storage: about 6e-8 of the largest stress
+    assert!(worst <= 2e-7, "relative difference {worst:e}");
+}

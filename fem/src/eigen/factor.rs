@@ -447,7 +447,11 @@ pub struct ShiftedFactor<'a> {
     time: Duration,
 }
 
-impl ShiftedFactor<'_> {
+impl<'a> ShiftedFactor<'a> {
+    /// The symbolic analysis this factorisation was made from.
+    pub fn symbolic(&self) -> &'a ShiftedSymbolic {
+        self.sym
+    }
     /// The shift σ of this factorisation.
     pub fn shift(&self) -> f64 {
         self.sigma

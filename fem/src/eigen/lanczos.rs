@@ -385,11 +385,49 @@ pub fn solve_sparse_with_symbolic(
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
 ) -> Result<EigenSolution, EigenError> {
+    solve_with_retries(sym, None, k, m, params)
+}
+
+/// Like [`solve_sparse_with_symbolic`] with the iteration's factorisation of `K − σM` computed
+/// by the caller (for example the `LLᵀ` of `K_ii` at σ = 0 that a Craig–Bampton reduction has
+/// already used for its constraint modes): the iteration shift is `factor.shift()` and
+/// `params.shift` is ignored. The factor is consumed and freed before the Sturm check's own
+/// factorisation, so the peak memory is that of [`solve_sparse_with_symbolic`]; a retry after a
+/// failed Sturm check factors again. Same answer as [`solve_sparse_with_symbolic`] with
+/// `params.shift = Some(factor.shift())` (same start block, same iteration).
+///
+/// # Errors
+/// As [`solve_sparse`]; [`EigenError::InvalidParameter`] if `factor` does not belong to `sym`.
+pub fn solve_sparse_with_factor<'s>(
+    sym: &'s ShiftedSymbolic,
+    factor: ShiftedFactor<'s>,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+) -> Result<EigenSolution, EigenError> {
+    if !std::ptr::eq(factor.symbolic(), sym) {
+        return Err(EigenError::InvalidParameter {
+            name: "factor",
+            reason: "the factorisation was not made from this symbolic analysis".into(),
+        });
+    }
+    let mut p = params.clone();
+    p.shift = Some(factor.shift());
+    solve_with_retries(sym, Some(factor), k, m, &p)
+}
+
+fn solve_with_retries<'s>(
+    sym: &'s ShiftedSymbolic,
+    mut factor: Option<ShiftedFactor<'s>>,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+) -> Result<EigenSolution, EigenError> {
     let mut p = params.clone();
     let mut retries = 0;
     let mut spent = EigenInfo::default();
     loop {
-        match solve_once(sym, k, m, &p, &mut spent) {
+        match solve_once(sym, factor.take(), k, m, &p, &mut spent) {
             Err(EigenError::MissedModes {
                 expected, found, ..
             }) if retries < STURM_RETRIES => {
@@ -413,8 +451,9 @@ pub fn solve_sparse_with_symbolic(
 pub const STURM_RETRIES: usize = 2;
 
 /// One solve; `spent` accumulates the work of failed attempts (added to the final info).
-fn solve_once(
-    sym: &ShiftedSymbolic,
+fn solve_once<'s>(
+    sym: &'s ShiftedSymbolic,
+    given: Option<ShiftedFactor<'s>>,
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
@@ -438,7 +477,10 @@ fn solve_once(
         shifts: vec![sigma],
         ..Default::default()
     };
-    let factor = factor_at(sym, k, m, sigma, params, &mut info)?;
+    let factor = match given {
+        Some(f) => f,
+        None => factor_at(sym, k, m, sigma, params, &mut info)?,
+    };
     let nu_sigma = factor.inertia().negative;
     let t_iter = Instant::now();
 

@@ -29,11 +29,10 @@ use super::damping::damping_ratios;
 use super::spider::InterfaceSystem;
 use super::stress_modes::stress_modes;
 use super::{ModeSelection, ReduceError, ReduceOptions};
-use crate::assembly::{Assembler, Operator};
 use crate::constraint::DOF_NAMES;
 use crate::eigen::{
     EigenError, EigenInfo, EigenParams, FactorKind, ShiftedSymbolic, rigid_body_influence,
-    solve_sparse_with_symbolic, sym_lower_matmat,
+    solve_sparse_with_factor, solve_sparse_with_symbolic, sym_lower_matmat,
 };
 use crate::element::MassKind;
 use crate::model::ShellModel;
@@ -61,6 +60,25 @@ pub struct CraigBampton {
     pub n_rigid: usize,
     /// Fixed-interface eigen-solver diagnostics.
     pub eigen_info: EigenInfo,
+    /// Wall time of the phases.
+    pub timing: CraigBamptonTiming,
+}
+
+/// Wall time (s) of the phases of [`craig_bampton`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CraigBamptonTiming {
+    /// Splitting `K`, `M` into the interior blocks and `K_ib`.
+    pub split_s: f64,
+    /// Symbolic analysis (ordering, symbolic Cholesky) of `K_ii`.
+    pub symbolic_s: f64,
+    /// The numeric `LLᵀ` of `K_ii` (shared by the constraint modes and the Lanczos).
+    pub factor_s: f64,
+    /// The constraint-mode solve with `nb` right-hand sides.
+    pub constraint_solve_s: f64,
+    /// Fixed-interface modes: Lanczos, refinement and Sturm check (its factorisation included).
+    pub fixed_modes_s: f64,
+    /// `T`, `K̂ = TᵀKT`, `M̂ = TᵀMT` and the orthonormalisation.
+    pub projection_s: f64,
 }
 
 /// Diagnostics and timing of a reduction.
@@ -85,6 +103,16 @@ pub struct ReduceInfo {
     pub recovery_s: f64,
     /// Everything (s).
     pub total_s: f64,
+    /// The phases of the Craig–Bampton step.
+    pub craig_bampton: CraigBamptonTiming,
+    /// Of the recovery: full-DOF shapes `T Q` expanded through the spiders (s).
+    pub shapes_s: f64,
+    /// Of the recovery: stress modes (s).
+    pub stress_s: f64,
+    /// Of the recovery: mass properties (s).
+    pub mass_properties_s: f64,
+    /// The fixed-interface eigen-solver's diagnostics (factorisations, solves, nnz(L), ...).
+    pub eigen: EigenInfo,
 }
 
 fn dense_sym_product(a: &SparseColMat<usize, f64>, t: MatRef<'_, f64>, par: faer::Par) -> Mat<f64> {
@@ -107,6 +135,8 @@ pub fn craig_bampton(
     modes: ModeSelection,
     params: &EigenParams,
 ) -> Result<CraigBampton, ReduceError> {
+    let tt = Instant::now();
+    let mut timing = CraigBamptonTiming::default();
     let n = sys.n;
     let b = sys.boundary();
     let nb = b.len();
@@ -168,22 +198,29 @@ pub fn craig_bampton(
         }
         e => ReduceError::Eigen(e),
     };
+    timing.split_s = tt.elapsed().as_secs_f64();
+    let tt = Instant::now();
     let sym = ShiftedSymbolic::new(kii.as_ref(), mii.as_ref(), &params.ordering)?;
-    // Constraint modes Ψ = −K_ii⁻¹ K_ib: one factorisation, nb right-hand sides.
+    timing.symbolic_s = tt.elapsed().as_secs_f64();
+    // Constraint modes Ψ = −K_ii⁻¹ K_ib: one factorisation, nb right-hand sides. The same
+    // LLᵀ of K_ii (σ = 0) is the fixed-interface Lanczos' iteration factor.
+    let tt = Instant::now();
     let mut psi = Mat::from_fn(ni, nb, |i, j| -kib[(i, j)]);
-    {
-        let f = sym
-            .factor(
-                kii.as_ref(),
-                mii.as_ref(),
-                0.0,
-                FactorKind::Llt,
-                params.pivot_tolerance,
-                params.par,
-            )
-            .map_err(singular)?;
-        f.solve_in_place(psi.as_mut(), params.par);
-    }
+    let f0 = sym
+        .factor(
+            kii.as_ref(),
+            mii.as_ref(),
+            0.0,
+            FactorKind::Llt,
+            params.pivot_tolerance,
+            params.par,
+        )
+        .map_err(singular)?;
+    timing.factor_s = tt.elapsed().as_secs_f64();
+    let tt = Instant::now();
+    f0.solve_in_place(psi.as_mut(), params.par);
+    timing.constraint_solve_s = tt.elapsed().as_secs_f64();
+    let tt = Instant::now();
     // Fixed-interface modes.
     let n_wanted = match modes {
         ModeSelection::Count(c) => c,
@@ -208,16 +245,24 @@ pub fn craig_bampton(
         }
     };
     let (phi, lambda, eigen_info) = if n_wanted == 0 {
+        drop(f0);
         (Mat::zeros(ni, 0), Vec::new(), EigenInfo::default())
     } else {
         let mut p = params.clone();
         p.n_modes = n_wanted;
         // K_ii is positive definite (factored above), so shift at zero unless told otherwise
-        p.shift = p.shift.or(Some(0.0));
-        let sol =
-            solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p).map_err(singular)?;
+        let sol = match p.shift {
+            None | Some(0.0) => solve_sparse_with_factor(&sym, f0, kii.as_ref(), mii.as_ref(), &p),
+            Some(_) => {
+                drop(f0);
+                solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p)
+            }
+        }
+        .map_err(singular)?;
         (sol.vectors, sol.eigenvalues, sol.info)
     };
+    timing.fixed_modes_s = tt.elapsed().as_secs_f64();
+    let tt = Instant::now();
     let nm = phi.ncols();
     let nn = nb + nm;
     let mut t = Mat::<f64>::zeros(n, nn);
@@ -235,6 +280,7 @@ pub fn craig_bampton(
     let k_hat = dense_sym_product(&sys.k, t.as_ref(), params.par);
     let m_hat = dense_sym_product(&sys.m, t.as_ref(), params.par);
     let (q, eigenvalues, n_rigid) = orthonormalise(&k_hat, &m_hat, params.rigid_tolerance)?;
+    timing.projection_s = tt.elapsed().as_secs_f64();
     Ok(CraigBampton {
         n_boundary: nb,
         n_modes: nm,
@@ -246,6 +292,7 @@ pub fn craig_bampton(
         eigenvalues,
         n_rigid,
         eigen_info,
+        timing,
     })
 }
 
@@ -336,29 +383,59 @@ fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
 
 /// Mass properties of the model plus the interface point masses: `Rᵀ M R` with the rigid-body
 /// influence `R` about the origin, from the consistent (or lumped) mass without supports.
+///
+/// `Rᵀ M R = Σ_e R_eᵀ M_e R_e + Σ_p R_pᵀ M_p R_p` element by element (the assembly is a sum of
+/// the same element matrices), so no global matrix is assembled: a parallel sum over the
+/// elements.
 fn mass_properties(
     model: &ShellModel,
     sys: &InterfaceSystem,
     opts: &ReduceOptions,
     mass: MassKind,
 ) -> Result<MassProperties, ReduceError> {
-    let nn = model.mesh.nodes.len();
-    let asm = Assembler::new(model, &vec![false; 6 * nn])?;
-    let m = asm.assemble(model, Operator::Mass(mass));
-    let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let r_full = rigid_body_influence(&coords, [0.0; 3]);
-    let dm = &asm.dofs;
-    let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
-    let mut rmr = dense_sym_product(&m, r.as_ref(), faer::Par::Seq);
+    use crate::model::ShellElement;
+    use rayon::prelude::*;
+    let node_r = |n: u32| {
+        let p = model.mesh.nodes[n as usize];
+        rigid_body_influence(&[[p.x, p.y, p.z]], [0.0; 3])
+    };
+    // R_eᵀ M_e R_e for an element matrix over `nodes` (6 DOFs each).
+    fn rmr_of<const D: usize>(
+        me: &nalgebra::SMatrix<f64, D, D>,
+        r: &[Mat<f64>],
+    ) -> nalgebra::SMatrix<f64, 6, 6> {
+        let re = nalgebra::SMatrix::<f64, D, 6>::from_fn(|i, j| r[i / 6][(i % 6, j)]);
+        re.transpose() * me * re
+    }
+    let ne = model.elements.len();
+    let shells = (0..ne)
+        .into_par_iter()
+        .fold(nalgebra::SMatrix::<f64, 6, 6>::zeros, |acc, k| {
+            let r: Vec<Mat<f64>> = model.element_nodes(k).iter().map(|&n| node_r(n)).collect();
+            acc + match &model.elements[k] {
+                ShellElement::Quad(q) => rmr_of(&q.mass(mass), &r),
+                ShellElement::Triangle(t) => rmr_of(&t.mass(mass), &r),
+            }
+        })
+        .reduce(nalgebra::SMatrix::<f64, 6, 6>::zeros, |a, b| a + b);
+    let mut rmr = Mat::from_fn(6, 6, |i, j| shells[(i, j)]);
+    let mut add_point = |rp: Mat<f64>, mm: nalgebra::SMatrix<f64, 6, 6>| {
+        let mp = Mat::from_fn(6, 6, |i, j| mm[(i, j)]);
+        rmr += rp.transpose() * &mp * &rp;
+    };
+    for (n, pm) in &model.point_masses {
+        add_point(node_r(*n), pm.mass_matrix());
+    }
     for (p, ip) in sys.points.iter().zip(&opts.interface) {
         if let Some(pm) = ip.mass {
             let x = p.position;
-            let rp = rigid_body_influence(&[[x.x, x.y, x.z]], [0.0; 3]);
-            let mm = pm.mass_matrix();
-            let mp = Mat::from_fn(6, 6, |i, j| mm[(i, j)]);
-            rmr += rp.transpose() * &mp * &rp;
+            add_point(
+                rigid_body_influence(&[[x.x, x.y, x.z]], [0.0; 3]),
+                pm.mass_matrix(),
+            );
         }
     }
+    let rmr = Mat::from_fn(6, 6, |i, j| 0.5 * (rmr[(i, j)] + rmr[(j, i)]));
     let mt = rmr[(0, 0)];
     // translation–rotation block: (e_x × c) = (0, −c_z, c_y) etc., times m
     let c = [rmr[(1, 5)] / mt, rmr[(2, 3)] / mt, rmr[(0, 4)] / mt];
@@ -410,28 +487,40 @@ pub fn reduce(
             rigid_body: j < cb.n_rigid,
         })
         .collect();
+    let t_shapes = Instant::now();
     let psi = &cb.t * &cb.q;
     let n_nodes = model.mesh.nodes.len();
-    let mut full = Mat::<f64>::zeros(6 * n_nodes, nn);
+    // full-DOF shapes (column-major, one column per shape) and their f32 translations
+    let nf = 6 * n_nodes;
+    let mut full = vec![0.0f64; nf * nn];
     let mut shapes = vec![0.0f32; nn * n_nodes * 3];
-    for j in 0..nn {
-        let col: Vec<f64> = psi.col(j).iter().copied().collect();
-        let u = sys.expand(&col);
-        for (f, &v) in u.iter().enumerate() {
-            full[(f, j)] = v;
-            if f % 6 < 3 {
-                shapes[(j * n_nodes + f / 6) * 3 + f % 6] = v as f32;
-            }
-        }
+    {
+        use rayon::prelude::*;
+        full.par_chunks_mut(nf)
+            .zip(shapes.par_chunks_mut(3 * n_nodes))
+            .enumerate()
+            .for_each(|(j, (u, sh))| {
+                let col = psi.col(j).try_as_col_major().expect("contiguous column");
+                sys.expand_into(col.as_slice(), u);
+                for (node, s3) in sh.chunks_exact_mut(3).enumerate() {
+                    for (k, s) in s3.iter_mut().enumerate() {
+                        *s = u[6 * node + k] as f32;
+                    }
+                }
+            });
     }
+    let full = MatRef::from_column_major_slice(&full, nf, nn);
+    let shapes_s = t_shapes.elapsed().as_secs_f64();
     let nb = cb.n_boundary;
     let interface_rows = row_major(cb.q.as_ref().subrows(0, nb));
     let modal_mass = row_major((cb.q.transpose() * &cb.m_hat * &cb.q).as_ref());
     let modal_stiffness = row_major((cb.q.transpose() * &cb.k_hat * &cb.q).as_ref());
-    let stress = opts
-        .stress_modes
-        .then(|| stress_modes(model, full.as_ref()));
+    let t_stress = Instant::now();
+    let stress = opts.stress_modes.then(|| stress_modes(model, full));
+    let stress_s = t_stress.elapsed().as_secs_f64();
+    let t_mass = Instant::now();
     let mass_properties = mass_properties(model, &sys, opts, opts.mass)?;
+    let mass_properties_s = t_mass.elapsed().as_secs_f64();
     let interface = sys
         .points
         .iter()
@@ -503,6 +592,11 @@ pub fn reduce(
         eigen_s: cb.eigen_info.iteration_time.as_secs_f64(),
         recovery_s: t2.elapsed().as_secs_f64(),
         total_s: t0.elapsed().as_secs_f64(),
+        craig_bampton: cb.timing,
+        shapes_s,
+        stress_s,
+        mass_properties_s,
+        eigen: cb.eigen_info.clone(),
     };
     Ok((body, info))
 }

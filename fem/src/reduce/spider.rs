@@ -316,14 +316,28 @@ impl InterfaceSystem {
     /// Expand a vector on the new DOFs to all full DOFs `6 · node + k` of the mesh (slaves by
     /// the rigid links, ground-fixed and inactive DOFs zero).
     pub fn expand(&self, v: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.assembler.dofs.free.len()];
+        self.expand_into(v, &mut out);
+        out
+    }
+
+    /// [`Self::expand`] into `out` (length `6 · nodes`, overwritten).
+    ///
+    /// # Panics
+    /// If `out` has the wrong length.
+    pub fn expand_into(&self, v: &[f64], out: &mut [f64]) {
         let dofs = &self.assembler.dofs;
-        let mut out = vec![0.0; dofs.free.len()];
+        assert_eq!(
+            out.len(),
+            dofs.free.len(),
+            "output length must be 6 · nodes"
+        );
+        out.fill(0.0);
         let mut r = Vec::with_capacity(3);
         for (i, &f) in dofs.full.iter().enumerate() {
             self.row(i, &mut r);
             out[f as usize] = r.iter().map(|&(c, t)| t * v[c]).sum();
         }
-        out
     }
 
     /// The node tag and DOF name of new DOF `i`, for messages.

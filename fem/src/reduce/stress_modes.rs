@@ -78,26 +78,95 @@ pub fn element_stress(model: &ShellModel, k: usize, u: &[f64]) -> ShellStress {
     }
 }
 
+/// The stored components as a linear map of the element's DOFs: `S_e` (6 × `nd`, column `d`
+/// the components for the unit displacement of element DOF `d`), by `nd` evaluations of
+/// [`element_stress`] (the centroid stresses are linear in the displacements).
+fn stress_operator(model: &ShellModel, k: usize) -> Vec<[f64; STRESS_COMPONENTS]> {
+    let nodes = model.element_nodes(k);
+    let nd = 6 * nodes.len();
+    let mut unit = SVector::<f64, 24>::zeros();
+    (0..nd)
+        .map(|d| {
+            unit[d] = 1.0;
+            let s = match &model.elements[k] {
+                ShellElement::Quad(q) => q.stress_at_centroid(&unit),
+                ShellElement::Triangle(t) => {
+                    t.stress_at_centroid(&SVector::<f64, 18>::from_fn(|i, _| unit[i]))
+                }
+            };
+            unit[d] = 0.0;
+            components(&s)
+        })
+        .collect()
+}
+
 /// Stress modes of the full-DOF shapes `shapes` (`6 · nodes × modes`).
+///
+/// With more modes than element DOFs (24 for a quad), each element's linear map `S_e` is
+/// built once from unit displacements and applied to every mode (`σ_e,i = S_e u_e,i`), so the
+/// element kernel runs 24 times per element instead of once per mode; otherwise the modes are
+/// evaluated directly. Both give the same stresses to round-off.
 pub fn stress_modes(model: &ShellModel, shapes: MatRef<'_, f64>) -> StressModes {
     let ne = model.elements.len();
     let nm = shapes.ncols();
     let mut values = vec![0.0f32; nm * ne * STRESS_COMPONENTS];
-    values
-        .par_chunks_mut(ne * STRESS_COMPONENTS)
-        .enumerate()
-        .for_each(|(i, out)| {
-            let u: Vec<f64> = shapes.col(i).iter().copied().collect();
-            for k in 0..ne {
-                let c = components(&element_stress(model, k, &u));
-                for (o, v) in out[k * STRESS_COMPONENTS..(k + 1) * STRESS_COMPONENTS]
-                    .iter_mut()
-                    .zip(c)
-                {
-                    *o = v as f32;
+    if nm > 24 {
+        const CHUNK: usize = 256;
+        let blocks: Vec<Vec<f32>> = (0..ne.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let (k0, k1) = (c * CHUNK, ((c + 1) * CHUNK).min(ne));
+                let mut out = vec![0.0f32; (k1 - k0) * nm * STRESS_COMPONENTS];
+                for k in k0..k1 {
+                    let op = stress_operator(model, k);
+                    let nodes = model.element_nodes(k);
+                    for i in 0..nm {
+                        let col = shapes.col(i);
+                        let mut acc = [0.0f64; STRESS_COMPONENTS];
+                        for (d, sd) in op.iter().enumerate() {
+                            let u = col[6 * nodes[d / 6] as usize + d % 6];
+                            if u != 0.0 {
+                                for (a, s) in acc.iter_mut().zip(sd) {
+                                    *a += s * u;
+                                }
+                            }
+                        }
+                        let base = ((k - k0) * nm + i) * STRESS_COMPONENTS;
+                        for (o, a) in out[base..base + STRESS_COMPONENTS].iter_mut().zip(acc) {
+                            *o = a as f32;
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        for (c, block) in blocks.iter().enumerate() {
+            for (kk, per) in block.chunks_exact(nm * STRESS_COMPONENTS).enumerate() {
+                let k = c * CHUNK + kk;
+                for i in 0..nm {
+                    let dst = (i * ne + k) * STRESS_COMPONENTS;
+                    values[dst..dst + STRESS_COMPONENTS]
+                        .copy_from_slice(&per[i * STRESS_COMPONENTS..(i + 1) * STRESS_COMPONENTS]);
                 }
             }
-        });
+        }
+    } else {
+        values
+            .par_chunks_mut(ne * STRESS_COMPONENTS)
+            .enumerate()
+            .for_each(|(i, out)| {
+                let u: Vec<f64> = shapes.col(i).iter().copied().collect();
+                for k in 0..ne {
+                    let c = components(&element_stress(model, k, &u));
+                    for (o, v) in out[k * STRESS_COMPONENTS..(k + 1) * STRESS_COMPONENTS]
+                        .iter_mut()
+                        .zip(c)
+                    {
+                        *o = v as f32;
+                    }
+                }
+            });
+    }
     StressModes {
         element_tags: model
             .mesh_element
