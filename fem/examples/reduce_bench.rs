@@ -3,7 +3,7 @@
 //! points, 20 fixed-interface modes).
 //!
 //! `cargo run --release -p fem --example reduce_bench -- MESH [--gasket] [--modes N]
-//! [--ordering amd|node|nd] [--block B] [--no-stress]`
+//! [--ordering amd|node] [--block B] [--basis COLS] [--tol T] [--no-stress]`
 use std::time::Instant;
 
 use fem::constraint::Fix;
@@ -24,6 +24,14 @@ fn main() {
             "--no-stress" => opts.stress_modes = false,
             "--modes" => {
                 opts.modes = ModeSelection::Count(args[i + 1].parse().expect("modes"));
+                i += 1;
+            }
+            "--tol" => {
+                opts.eigen.tolerance = args[i + 1].parse().expect("tol");
+                i += 1;
+            }
+            "--basis" => {
+                opts.eigen.max_basis = Some(args[i + 1].parse().expect("basis"));
                 i += 1;
             }
             "--block" => {

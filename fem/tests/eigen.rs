@@ -859,3 +859,37 @@ fn given_factor_gives_the_same_modes_as_a_fresh_solve() {
         Err(EigenError::InvalidParameter { name: "factor", .. })
     ));
 }
+
+/// `work` runs on the final modes while the Sturm check factors: its result is that of the
+/// returned solution, and the check still counts every eigenvalue below its shift.
+#[test]
+fn work_overlapping_the_sturm_check_sees_the_final_modes() {
+    use fem::eigen::solve_sparse_with_factor_and;
+    let (k, m, exact) = fe2d(16);
+    let p = EigenParams {
+        n_modes: 8,
+        ..Default::default()
+    };
+    let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::SupervariableAmd).unwrap();
+    let f0 = sym
+        .factor(
+            k.as_ref(),
+            m.as_ref(),
+            0.0,
+            FactorKind::Llt,
+            1e-13,
+            Par::Seq,
+        )
+        .unwrap();
+    let (sol, (sum, cols)) =
+        solve_sparse_with_factor_and(&sym, f0, k.as_ref(), m.as_ref(), &p, |s| {
+            (s.eigenvalues.iter().sum::<f64>(), s.vectors.ncols())
+        })
+        .unwrap();
+    assert_eq!(sum, sol.eigenvalues.iter().sum::<f64>());
+    assert_eq!(cols, sol.eigenvalues.len());
+    let below = exact.iter().filter(|&&l| l < sol.info.sturm_shift).count();
+    assert_eq!(sol.info.sturm_count, below);
+    assert_eq!(below, sol.eigenvalues.len());
+    check_solution(&k, &m, &sol, 1e-8);
+}

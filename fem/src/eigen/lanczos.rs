@@ -385,7 +385,7 @@ pub fn solve_sparse_with_symbolic(
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
 ) -> Result<EigenSolution, EigenError> {
-    solve_with_retries(sym, None, k, m, params)
+    solve_with_retries::<(), NoWork>(sym, None, k, m, params, None).map(|(s, _)| s)
 }
 
 /// Like [`solve_sparse_with_symbolic`] with the iteration's factorisation of `K − σM` computed
@@ -405,6 +405,30 @@ pub fn solve_sparse_with_factor<'s>(
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
 ) -> Result<EigenSolution, EigenError> {
+    solve_sparse_with_factor_and(sym, factor, k, m, params, |_| ()).map(|(s, ())| s)
+}
+
+/// Like [`solve_sparse_with_factor`], and runs `work` on the converged, residual-checked modes
+/// **concurrently with the Sturm check's factorisation** (`rayon::join`: on two cores the
+/// check's sequential factorisation and the caller's post-processing overlap). `work`'s result
+/// is returned only if the Sturm check passes; after a failed check the solve is retried (see
+/// [`solve_sparse_with_symbolic`]) and `work` runs again on the new modes. The solution's
+/// `info` seen by `work` lacks the Sturm check's factorisation and count.
+///
+/// # Errors
+/// As [`solve_sparse_with_factor`].
+pub fn solve_sparse_with_factor_and<'s, R, F>(
+    sym: &'s ShiftedSymbolic,
+    factor: ShiftedFactor<'s>,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+    work: F,
+) -> Result<(EigenSolution, R), EigenError>
+where
+    R: Send,
+    F: Fn(&EigenSolution) -> R + Sync,
+{
     if !std::ptr::eq(factor.symbolic(), sym) {
         return Err(EigenError::InvalidParameter {
             name: "factor",
@@ -413,21 +437,29 @@ pub fn solve_sparse_with_factor<'s>(
     }
     let mut p = params.clone();
     p.shift = Some(factor.shift());
-    solve_with_retries(sym, Some(factor), k, m, &p)
+    let (sol, r) = solve_with_retries(sym, Some(factor), k, m, &p, Some(&work))?;
+    Ok((sol, r.expect("work ran")))
 }
 
-fn solve_with_retries<'s>(
+type NoWork = fn(&EigenSolution);
+
+fn solve_with_retries<'s, R, F>(
     sym: &'s ShiftedSymbolic,
     mut factor: Option<ShiftedFactor<'s>>,
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
-) -> Result<EigenSolution, EigenError> {
+    work: Option<&F>,
+) -> Result<(EigenSolution, Option<R>), EigenError>
+where
+    R: Send,
+    F: Fn(&EigenSolution) -> R + Sync,
+{
     let mut p = params.clone();
     let mut retries = 0;
     let mut spent = EigenInfo::default();
     loop {
-        match solve_once(sym, factor.take(), k, m, &p, &mut spent) {
+        match solve_once(sym, factor.take(), k, m, &p, &mut spent, work) {
             Err(EigenError::MissedModes {
                 expected, found, ..
             }) if retries < STURM_RETRIES => {
@@ -438,9 +470,9 @@ fn solve_with_retries<'s>(
                     .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                     .wrapping_add(retries as u64);
             }
-            Ok(mut sol) => {
+            Ok((mut sol, r)) => {
                 sol.info.sturm_retries = retries;
-                return Ok(sol);
+                return Ok((sol, r));
             }
             Err(e) => return Err(e),
         }
@@ -451,14 +483,19 @@ fn solve_with_retries<'s>(
 pub const STURM_RETRIES: usize = 2;
 
 /// One solve; `spent` accumulates the work of failed attempts (added to the final info).
-fn solve_once<'s>(
+fn solve_once<'s, R, F>(
     sym: &'s ShiftedSymbolic,
     given: Option<ShiftedFactor<'s>>,
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
     spent: &mut EigenInfo,
-) -> Result<EigenSolution, EigenError> {
+    work: Option<&F>,
+) -> Result<(EigenSolution, Option<R>), EigenError>
+where
+    R: Send,
+    F: Fn(&EigenSolution) -> R + Sync,
+{
     check_params(params)?;
     let n = super::factor::check_pencil(k, m)?;
     if n != sym.n() {
@@ -542,6 +579,8 @@ fn solve_once<'s>(
     let mut worst_residual = f64::INFINITY;
     let mut last_converged;
     let wanted_base = params.n_modes + nu_sigma;
+    // the wanted modes, the guard and one block of slack before an early check pays
+    let early_check_from = (wanted_base + 2 + b).min(mcap);
     loop {
         // ---- expand the basis to mcap complete columns ----
         while j + b <= mcap {
@@ -587,6 +626,28 @@ fn solve_once<'s>(
             }
             j += b;
             info.orthogonalization_time += t_o.elapsed();
+            // Early exit: a Rayleigh–Ritz on the small T (no n-sized work) once the basis can
+            // hold the wanted modes; the full basis is not built when they have converged.
+            if j + b <= mcap && j >= early_check_from {
+                let t_e = Instant::now();
+                let done = {
+                    let tm = t.submatrix(0, 0, j, j).to_owned();
+                    match tm.self_adjoint_eigen(Side::Lower) {
+                        Ok(evd) => {
+                            let theta: Vec<f64> =
+                                (0..j).map(|i| evd.S().column_vector()[i]).collect();
+                            let by = mm(t.submatrix(j, 0, b, j), evd.U(), ctx.par);
+                            let rho: Vec<f64> = (0..j).map(|i| by.col(i).norm_l2()).collect();
+                            select(&theta, &rho, sigma, tol, rigid_thr, nu_sigma, params).complete
+                        }
+                        Err(_) => false,
+                    }
+                };
+                info.ritz_time += t_e.elapsed();
+                if done {
+                    break;
+                }
+            }
         }
         let t_r = Instant::now();
 
@@ -600,35 +661,17 @@ fn solve_once<'s>(
         let bfull = t.submatrix(j, 0, b, j).to_owned();
         let by = mm(bfull.as_ref(), y.as_ref(), ctx.par); // b × j
         let rho: Vec<f64> = (0..j).map(|i| by.col(i).norm_l2()).collect();
-        let mut order: Vec<usize> = (0..j).collect();
-        order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs()));
+        let sel_info = select(&theta, &rho, sigma, tol, rigid_thr, nu_sigma, params);
+        let Selection {
+            order,
+            lead,
+            sel,
+            n_rigid_c,
+            count,
+            complete,
+        } = sel_info;
         let lam = |i: usize| sigma + 1.0 / theta[i];
-        let conv = |i: usize, tol: f64| rho[i] <= tol * theta[i].abs();
-        let lead: Vec<usize> = order
-            .iter()
-            .copied()
-            .take_while(|&i| conv(i, tol))
-            .collect();
         last_converged = lead.len();
-        let n_neg = lead.iter().filter(|&&i| theta[i] < 0.0).count();
-        let mut sel: Vec<usize> = lead.clone();
-        sel.sort_by(|&a, &c| lam(a).total_cmp(&lam(c)));
-        let n_rigid_c = sel.iter().filter(|&&i| lam(i).abs() <= rigid_thr).count();
-        let mut count = n_rigid_c + params.n_modes;
-        let mut complete = n_neg >= nu_sigma && count < sel.len();
-        if complete {
-            while count < sel.len() {
-                let top = lam(sel[count - 1]);
-                if (lam(sel[count]) - top).abs()
-                    <= params.cluster_tolerance * top.abs().max(rigid_thr)
-                {
-                    count += 1;
-                } else {
-                    break;
-                }
-            }
-            complete = count < sel.len();
-        }
         if complete {
             // ---- extract, refine by Rayleigh quotients, verify residuals ----
             let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
@@ -705,18 +748,52 @@ fn solve_once<'s>(
                 info.solve_time += spent.solve_time;
                 info.orthogonalization_time += spent.orthogonalization_time;
                 info.ritz_time += spent.ritz_time;
-                if let Err(e) = sturm_inner(sym, k, m, &lambda, sigma_c, params, &mut info) {
-                    *spent = info;
-                    return Err(e);
-                }
-                return Ok(EigenSolution {
+                let mut sol = EigenSolution {
                     frequencies_hz: to_hz(&lambda),
                     eigenvalues: lambda,
                     vectors: phi,
                     n_rigid,
                     relative_residuals: res,
                     info,
-                });
+                };
+                let mut sturm_info = EigenInfo::default();
+                let (check, extra) = match work {
+                    Some(f) => rayon::join(
+                        || {
+                            sturm_inner(
+                                sym,
+                                k,
+                                m,
+                                &sol.eigenvalues,
+                                sigma_c,
+                                params,
+                                &mut sturm_info,
+                            )
+                        },
+                        || Some(f(&sol)),
+                    ),
+                    None => (
+                        sturm_inner(
+                            sym,
+                            k,
+                            m,
+                            &sol.eigenvalues,
+                            sigma_c,
+                            params,
+                            &mut sturm_info,
+                        ),
+                        None,
+                    ),
+                };
+                sol.info.factorizations += sturm_info.factorizations;
+                sol.info.factorization_time += sturm_info.factorization_time;
+                sol.info.sturm_count = sturm_info.sturm_count;
+                sol.info.sturm_shift = sturm_info.sturm_shift;
+                if let Err(e) = check {
+                    *spent = sol.info;
+                    return Err(e);
+                }
+                return Ok((sol, extra));
             }
             tol = (tol * 1e-2).max(1e-15);
         }
@@ -781,4 +858,63 @@ fn rayleigh_ritz(
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;
     let lam: Vec<f64> = (0..c).map(|i| evd.S().column_vector()[i]).collect();
     Some((lam, mm(q.as_ref(), evd.U(), par)))
+}
+
+/// The Ritz values ranked for completion (see the module docs).
+struct Selection {
+    /// All Ritz indices by decreasing `|θ|`.
+    order: Vec<usize>,
+    /// The leading run of converged ones.
+    lead: Vec<usize>,
+    /// `lead` by ascending λ.
+    sel: Vec<usize>,
+    /// Rigid-body modes among `sel`.
+    n_rigid_c: usize,
+    /// Modes to report (rigid + `n_modes` + the rest of a cut cluster).
+    count: usize,
+    /// Whether `sel` holds every eigenvalue below σ, `count` modes and a guard.
+    complete: bool,
+}
+
+fn select(
+    theta: &[f64],
+    rho: &[f64],
+    sigma: f64,
+    tol: f64,
+    rigid_thr: f64,
+    nu_sigma: usize,
+    params: &EigenParams,
+) -> Selection {
+    let j = theta.len();
+    let mut order: Vec<usize> = (0..j).collect();
+    order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs()));
+    let lam = |i: usize| sigma + 1.0 / theta[i];
+    let conv = |i: usize| rho[i] <= tol * theta[i].abs();
+    let lead: Vec<usize> = order.iter().copied().take_while(|&i| conv(i)).collect();
+    let n_neg = lead.iter().filter(|&&i| theta[i] < 0.0).count();
+    let mut sel: Vec<usize> = lead.clone();
+    sel.sort_by(|&a, &c| lam(a).total_cmp(&lam(c)));
+    let n_rigid_c = sel.iter().filter(|&&i| lam(i).abs() <= rigid_thr).count();
+    let mut count = n_rigid_c + params.n_modes;
+    let mut complete = n_neg >= nu_sigma && count < sel.len();
+    if complete {
+        while count < sel.len() {
+            let top = lam(sel[count - 1]);
+            if (lam(sel[count]) - top).abs() <= params.cluster_tolerance * top.abs().max(rigid_thr)
+            {
+                count += 1;
+            } else {
+                break;
+            }
+        }
+        complete = count < sel.len();
+    }
+    Selection {
+        order,
+        lead,
+        sel,
+        n_rigid_c,
+        count,
+        complete,
+    }
 }

@@ -32,7 +32,7 @@ use super::{ModeSelection, ReduceError, ReduceOptions};
 use crate::constraint::DOF_NAMES;
 use crate::eigen::{
     EigenError, EigenInfo, EigenParams, FactorKind, ShiftedSymbolic, rigid_body_influence,
-    solve_sparse_with_factor, solve_sparse_with_symbolic, sym_lower_matmat,
+    solve_sparse_with_factor_and, solve_sparse_with_symbolic, sym_lower_matmat,
 };
 use crate::element::MassKind;
 use crate::model::ShellModel;
@@ -75,7 +75,9 @@ pub struct CraigBamptonTiming {
     pub factor_s: f64,
     /// The constraint-mode solve with `nb` right-hand sides.
     pub constraint_solve_s: f64,
-    /// Fixed-interface modes: Lanczos, refinement and Sturm check (its factorisation included).
+    /// Fixed-interface modes: Lanczos, refinement and Sturm check (its factorisation included;
+    /// the projection and the caller's post-processing run concurrently with the check and are
+    /// included too).
     pub fixed_modes_s: f64,
     /// `T`, `K̂ = TᵀKT`, `M̂ = TᵀMT` and the orthonormalisation.
     pub projection_s: f64,
@@ -135,6 +137,27 @@ pub fn craig_bampton(
     modes: ModeSelection,
     params: &EigenParams,
 ) -> Result<CraigBampton, ReduceError> {
+    craig_bampton_with(sys, model, modes, params, |_| Ok(())).map(|(cb, ())| cb)
+}
+
+/// [`craig_bampton`], and `after` on the result, run concurrently with the Sturm check of the
+/// fixed-interface modes (the check's factorisation is sequential; on two cores the
+/// projection, orthonormalisation and `after` overlap it). `after`'s result is returned only
+/// once the check has passed.
+///
+/// # Errors
+/// Those of [`craig_bampton`] and of `after`.
+pub fn craig_bampton_with<R, F>(
+    sys: &InterfaceSystem,
+    model: &ShellModel,
+    modes: ModeSelection,
+    params: &EigenParams,
+    after: F,
+) -> Result<(CraigBampton, R), ReduceError>
+where
+    R: Send,
+    F: Fn(&CraigBampton) -> Result<R, ReduceError> + Sync,
+{
     let tt = Instant::now();
     let mut timing = CraigBamptonTiming::default();
     let n = sys.n;
@@ -244,56 +267,80 @@ pub fn craig_bampton(
             f.inertia().negative
         }
     };
-    let (phi, lambda, eigen_info) = if n_wanted == 0 {
+    // T = [I 0; Ψ Φ], K̂ = TᵀKT, M̂ = TᵀMT, orthonormalisation, then the caller's `after`.
+    let project = |phi: MatRef<'_, f64>,
+                   lambda: &[f64],
+                   eigen_info: &EigenInfo|
+     -> Result<(CraigBampton, R), ReduceError> {
+        let tp = Instant::now();
+        let nm = phi.ncols();
+        let nn = nb + nm;
+        let mut t = Mat::<f64>::zeros(n, nn);
+        for (k, &d) in b.iter().enumerate() {
+            t[(d, k)] = 1.0;
+        }
+        for (i, &d) in interior.iter().enumerate() {
+            for k in 0..nb {
+                t[(d, k)] = psi[(i, k)];
+            }
+            for j in 0..nm {
+                t[(d, nb + j)] = phi[(i, j)];
+            }
+        }
+        let (k_hat, m_hat) = rayon::join(
+            || dense_sym_product(&sys.k, t.as_ref(), params.par),
+            || dense_sym_product(&sys.m, t.as_ref(), params.par),
+        );
+        let (q, eigenvalues, n_rigid) = orthonormalise(&k_hat, &m_hat, params.rigid_tolerance)?;
+        let cb = CraigBampton {
+            n_boundary: nb,
+            n_modes: nm,
+            fixed_interface_eigenvalues: lambda.to_vec(),
+            t,
+            k_hat,
+            m_hat,
+            q,
+            eigenvalues,
+            n_rigid,
+            eigen_info: eigen_info.clone(),
+            timing: CraigBamptonTiming {
+                projection_s: tp.elapsed().as_secs_f64(),
+                ..Default::default()
+            },
+        };
+        let r = after(&cb)?;
+        Ok((cb, r))
+    };
+    let (mut cb, r) = if n_wanted == 0 {
         drop(f0);
-        (Mat::zeros(ni, 0), Vec::new(), EigenInfo::default())
+        project(Mat::zeros(ni, 0).as_ref(), &[], &EigenInfo::default())?
     } else {
         let mut p = params.clone();
         p.n_modes = n_wanted;
         // K_ii is positive definite (factored above), so shift at zero unless told otherwise
-        let sol = match p.shift {
-            None | Some(0.0) => solve_sparse_with_factor(&sym, f0, kii.as_ref(), mii.as_ref(), &p),
+        match p.shift {
+            None | Some(0.0) => {
+                let (sol, res) =
+                    solve_sparse_with_factor_and(&sym, f0, kii.as_ref(), mii.as_ref(), &p, |sol| {
+                        project(sol.vectors.as_ref(), &sol.eigenvalues, &sol.info)
+                    })
+                    .map_err(singular)?;
+                let (mut cb, r) = res?;
+                cb.eigen_info = sol.info;
+                (cb, r)
+            }
             Some(_) => {
                 drop(f0);
-                solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p)
+                let sol = solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p)
+                    .map_err(singular)?;
+                project(sol.vectors.as_ref(), &sol.eigenvalues, &sol.info)?
             }
         }
-        .map_err(singular)?;
-        (sol.vectors, sol.eigenvalues, sol.info)
     };
     timing.fixed_modes_s = tt.elapsed().as_secs_f64();
-    let tt = Instant::now();
-    let nm = phi.ncols();
-    let nn = nb + nm;
-    let mut t = Mat::<f64>::zeros(n, nn);
-    for (k, &d) in b.iter().enumerate() {
-        t[(d, k)] = 1.0;
-    }
-    for (i, &d) in interior.iter().enumerate() {
-        for k in 0..nb {
-            t[(d, k)] = psi[(i, k)];
-        }
-        for j in 0..nm {
-            t[(d, nb + j)] = phi[(i, j)];
-        }
-    }
-    let k_hat = dense_sym_product(&sys.k, t.as_ref(), params.par);
-    let m_hat = dense_sym_product(&sys.m, t.as_ref(), params.par);
-    let (q, eigenvalues, n_rigid) = orthonormalise(&k_hat, &m_hat, params.rigid_tolerance)?;
-    timing.projection_s = tt.elapsed().as_secs_f64();
-    Ok(CraigBampton {
-        n_boundary: nb,
-        n_modes: nm,
-        fixed_interface_eigenvalues: lambda,
-        t,
-        k_hat,
-        m_hat,
-        q,
-        eigenvalues,
-        n_rigid,
-        eigen_info,
-        timing,
-    })
+    timing.projection_s = cb.timing.projection_s;
+    cb.timing = timing;
+    Ok((cb, r))
 }
 
 /// Dense `K̂ q = ω² M̂ q` by the spectral transformation (see the module docs), then one
@@ -454,6 +501,17 @@ fn mass_properties(
     })
 }
 
+/// What [`reduce`] recovers from the Craig–Bampton result while the Sturm check runs.
+struct Recovery {
+    shapes: Vec<f32>,
+    stress: Option<super::stress_modes::StressModes>,
+    mass_properties: MassProperties,
+    shapes_s: f64,
+    stress_s: f64,
+    mass_properties_s: f64,
+    recovery_s: f64,
+}
+
 /// Reduce `model` to a flexible body: interface system, Craig–Bampton, orthonormalisation,
 /// damping, shapes, stress modes and mass properties.
 ///
@@ -469,8 +527,59 @@ pub fn reduce(
     let sys = InterfaceSystem::new(model, &opts.interface, &opts.ground, opts.mass)?;
     let system_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let cb = craig_bampton(&sys, model, opts.modes, &opts.eigen)?;
-    let cb_s = t1.elapsed().as_secs_f64();
+    // Shapes, stress modes and mass properties overlap the Sturm check's factorisation.
+    let recover = |cb: &CraigBampton| -> Result<Recovery, ReduceError> {
+        let t2 = Instant::now();
+        let nn = cb.q.nrows();
+        let (shapes_part, mass_part) = rayon::join(
+            || {
+                let t_shapes = Instant::now();
+                let psi = &cb.t * &cb.q;
+                let n_nodes = model.mesh.nodes.len();
+                // full-DOF shapes (column-major, one column per shape), their f32 translations
+                let nf = 6 * n_nodes;
+                let mut full = vec![0.0f64; nf * nn];
+                let mut shapes = vec![0.0f32; nn * n_nodes * 3];
+                {
+                    use rayon::prelude::*;
+                    full.par_chunks_mut(nf)
+                        .zip(shapes.par_chunks_mut(3 * n_nodes))
+                        .enumerate()
+                        .for_each(|(j, (u, sh))| {
+                            let col = psi.col(j).try_as_col_major().expect("contiguous column");
+                            sys.expand_into(col.as_slice(), u);
+                            for (node, s3) in sh.chunks_exact_mut(3).enumerate() {
+                                for (k, s) in s3.iter_mut().enumerate() {
+                                    *s = u[6 * node + k] as f32;
+                                }
+                            }
+                        });
+                }
+                let shapes_s = t_shapes.elapsed().as_secs_f64();
+                let t_stress = Instant::now();
+                let full = MatRef::from_column_major_slice(&full, nf, nn);
+                let stress = opts.stress_modes.then(|| stress_modes(model, full));
+                (shapes, stress, shapes_s, t_stress.elapsed().as_secs_f64())
+            },
+            || {
+                let t_mass = Instant::now();
+                let mp = mass_properties(model, &sys, opts, opts.mass);
+                (mp, t_mass.elapsed().as_secs_f64())
+            },
+        );
+        let (shapes, stress, shapes_s, stress_s) = shapes_part;
+        Ok(Recovery {
+            shapes,
+            stress,
+            mass_properties: mass_part.0?,
+            shapes_s,
+            stress_s,
+            mass_properties_s: mass_part.1,
+            recovery_s: t2.elapsed().as_secs_f64(),
+        })
+    };
+    let (cb, rec) = craig_bampton_with(&sys, model, opts.modes, &opts.eigen, recover)?;
+    let cb_s = t1.elapsed().as_secs_f64() - rec.recovery_s;
     let t2 = Instant::now();
     let nn = cb.q.nrows();
     let freqs: Vec<f64> = cb
@@ -487,40 +596,19 @@ pub fn reduce(
             rigid_body: j < cb.n_rigid,
         })
         .collect();
-    let t_shapes = Instant::now();
-    let psi = &cb.t * &cb.q;
-    let n_nodes = model.mesh.nodes.len();
-    // full-DOF shapes (column-major, one column per shape) and their f32 translations
-    let nf = 6 * n_nodes;
-    let mut full = vec![0.0f64; nf * nn];
-    let mut shapes = vec![0.0f32; nn * n_nodes * 3];
-    {
-        use rayon::prelude::*;
-        full.par_chunks_mut(nf)
-            .zip(shapes.par_chunks_mut(3 * n_nodes))
-            .enumerate()
-            .for_each(|(j, (u, sh))| {
-                let col = psi.col(j).try_as_col_major().expect("contiguous column");
-                sys.expand_into(col.as_slice(), u);
-                for (node, s3) in sh.chunks_exact_mut(3).enumerate() {
-                    for (k, s) in s3.iter_mut().enumerate() {
-                        *s = u[6 * node + k] as f32;
-                    }
-                }
-            });
-    }
-    let full = MatRef::from_column_major_slice(&full, nf, nn);
-    let shapes_s = t_shapes.elapsed().as_secs_f64();
+    let Recovery {
+        shapes,
+        stress,
+        mass_properties,
+        shapes_s,
+        stress_s,
+        mass_properties_s,
+        recovery_s,
+    } = rec;
     let nb = cb.n_boundary;
     let interface_rows = row_major(cb.q.as_ref().subrows(0, nb));
     let modal_mass = row_major((cb.q.transpose() * &cb.m_hat * &cb.q).as_ref());
     let modal_stiffness = row_major((cb.q.transpose() * &cb.k_hat * &cb.q).as_ref());
-    let t_stress = Instant::now();
-    let stress = opts.stress_modes.then(|| stress_modes(model, full));
-    let stress_s = t_stress.elapsed().as_secs_f64();
-    let t_mass = Instant::now();
-    let mass_properties = mass_properties(model, &sys, opts, opts.mass)?;
-    let mass_properties_s = t_mass.elapsed().as_secs_f64();
     let interface = sys
         .points
         .iter()
@@ -590,7 +678,7 @@ pub fn reduce(
         system_s,
         craig_bampton_s: cb_s,
         eigen_s: cb.eigen_info.iteration_time.as_secs_f64(),
-        recovery_s: t2.elapsed().as_secs_f64(),
+        recovery_s: recovery_s + t2.elapsed().as_secs_f64(),
         total_s: t0.elapsed().as_secs_f64(),
         craig_bampton: cb.timing,
         shapes_s,
