@@ -3,7 +3,7 @@
 //! points, 20 fixed-interface modes).
 //!
 //! `cargo run --release -p fem --example reduce_bench -- MESH [--gasket] [--modes N]
-//! [--ordering amd|node] [--block B] [--basis COLS] [--tol T] [--no-stress]`
+//! [--ordering amd|node] [--block B] [--basis COLS] [--tol T] [--rayon] [--no-stress]`
 use std::time::Instant;
 
 use fem::constraint::Fix;
@@ -22,6 +22,7 @@ fn main() {
         match args[i].as_str() {
             "--gasket" => gasket = true,
             "--no-stress" => opts.stress_modes = false,
+            "--rayon" => opts.eigen.par = fem::faer::Par::rayon(0),
             "--modes" => {
                 opts.modes = ModeSelection::Count(args[i + 1].parse().expect("modes"));
                 i += 1;

@@ -240,20 +240,39 @@ fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
 }
 
 /// `x -= V (Wᵀ x)` twice; returns the accumulated coefficients `Wᵀ x` (p × b).
-fn project_out(
+fn project_out(v: MatRef<'_, f64>, w: MatRef<'_, f64>, x: MatMut<'_, f64>, par: Par) -> Mat<f64> {
+    project_out_local_first(v, w, x, par, v.ncols())
+}
+
+/// Block classical Gram–Schmidt in two passes whose first pass runs over the last `local`
+/// columns of `V` only, the second over all of them; returns the accumulated `Wᵀ x`.
+///
+/// In the Lanczos step `x = Op V_j`, the components along all but the last two blocks vanish
+/// in exact arithmetic (`V_iᵀ M Op V_j = T_ij = 0` for `|i − j| > 1`) and are of the order of
+/// the loss of orthogonality in floating point, so the first pass of CGS2 ("twice is enough",
+/// Giraud, Langou & Rozložník 2005) only has large components to remove against the last two
+/// blocks; the full second pass then removes the small rest to working precision, exactly as
+/// CGS2's second pass. That halves the passes over the stored basis `V`, `W`.
+fn project_out_local_first(
     v: MatRef<'_, f64>,
     w: MatRef<'_, f64>,
     mut x: MatMut<'_, f64>,
     par: Par,
+    local: usize,
 ) -> Mat<f64> {
-    let mut h = Mat::<f64>::zeros(v.ncols(), x.ncols());
-    if v.ncols() == 0 {
+    let p = v.ncols();
+    let mut h = Mat::<f64>::zeros(p, x.ncols());
+    if p == 0 {
         return h;
     }
-    for _ in 0..2 {
-        let c = mm(w.transpose(), x.rb(), par);
-        faer::linalg::matmul::matmul(x.rb_mut(), faer::Accum::Add, v, c.as_ref(), -1.0, par);
-        h += &c;
+    let l0 = p - local.min(p);
+    for (from, ncols) in [(l0, p - l0), (0, p)] {
+        let vs = v.subcols(from, ncols);
+        let ws = w.subcols(from, ncols);
+        let c = mm(ws.transpose(), x.rb(), par);
+        faer::linalg::matmul::matmul(x.rb_mut(), faer::Accum::Add, vs, c.as_ref(), -1.0, par);
+        let mut hs = h.as_mut().subrows_mut(from, ncols);
+        hs += &c;
     }
     h
 }
@@ -589,11 +608,12 @@ where
             info.iterations += 1;
             let t_o = Instant::now();
             let ref_norm: Vec<f64> = (0..b).map(|c| u.col(c).norm_l2()).collect();
-            let h = project_out(
+            let h = project_out_local_first(
                 v.subcols(0, j + b),
                 w.subcols(0, j + b),
                 u.as_mut(),
                 ctx.par,
+                2 * b,
             );
             // T[0..j+b, j..j+b] = H (the diagonal block symmetrised)
             for c in 0..b {

@@ -210,9 +210,14 @@ where
         }
         SparseColMat::try_new_from_triplets(ni, ni, &trip).expect("interior indices in range")
     };
-    let mut kib = Mat::<f64>::zeros(ni, nb);
-    let kii = split(&sys.k, Some(&mut kib));
-    let mii = split(&sys.m, None);
+    let ((kii, kib), mii) = rayon::join(
+        || {
+            let mut kib = Mat::<f64>::zeros(ni, nb);
+            let kii = split(&sys.k, Some(&mut kib));
+            (kii, kib)
+        },
+        || split(&sys.m, None),
+    );
 
     let singular = |e: EigenError| match e {
         EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. } => {

@@ -248,13 +248,14 @@ impl InterfaceSystem {
             || sys.assembler.assemble(model, Operator::Stiffness),
             || sys.assembler.assemble(model, Operator::Mass(mass)),
         );
-        sys.k = sys.transform(&k, &[]);
         let extra: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> = points
             .iter()
             .zip(&sys.boundary_start)
             .filter_map(|(p, &b)| p.mass.map(|pm| (b, pm.mass_matrix())))
             .collect();
-        sys.m = sys.transform(&m, &extra);
+        let (kt, mt) = rayon::join(|| sys.transform(&k, &[]), || sys.transform(&m, &extra));
+        sys.k = kt;
+        sys.m = mt;
         Ok(sys)
     }
 
