@@ -50,7 +50,7 @@ use faer::{Mat, MatMut, MatRef, Par, Side};
 
 use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic};
 use super::spmv::{sym_lower_matmat, sym_lower_mul};
-use super::{EigenError, EigenInfo, EigenParams, EigenSolution, residuals, spectral_scale, to_hz};
+use super::{EigenError, EigenInfo, EigenParams, EigenSolution, spectral_scale, to_hz};
 
 /// Models with fewer DOFs than this go to the dense solver.
 const DENSE_FALLBACK_DOFS: usize = 48;
@@ -696,25 +696,31 @@ where
             // ---- extract, refine by Rayleigh quotients, verify residuals ----
             let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
             let mut phi = mm(v.subcols(0, j), ysel.as_ref(), ctx.par);
-            let kp = sym_lower_mul(k, phi.as_ref(), ctx.par);
-            let mp = sym_lower_mul(m, phi.as_ref(), ctx.par);
+            let mut kp = sym_lower_mul(k, phi.as_ref(), ctx.par);
+            let mut mp = sym_lower_mul(m, phi.as_ref(), ctx.par);
             ctx.matvecs += 2 * count;
             let mut lambda = Vec::with_capacity(count);
             for c in 0..count {
                 let mm = phi.col(c).transpose() * mp.col(c);
                 let kk = phi.col(c).transpose() * kp.col(c);
                 lambda.push(kk / mm);
+                let s = faer::Scale(1.0 / mm.sqrt());
                 let mut pc = phi.col_mut(c);
-                pc *= faer::Scale(1.0 / mm.sqrt());
+                pc *= s;
+                let mut kc = kp.col_mut(c);
+                kc *= s;
+                let mut mc = mp.col_mut(c);
+                mc *= s;
             }
             let mut idx: Vec<usize> = (0..count).collect();
             idx.sort_by(|&a, &c| lambda[a].total_cmp(&lambda[c]));
             let lambda: Vec<f64> = idx.iter().map(|&i| lambda[i]).collect();
-            let mut phi = Mat::<f64>::from_fn(n, count, |r, c| phi[(r, idx[c])]);
+            let permute = |a: &Mat<f64>| Mat::<f64>::from_fn(n, count, |r, c| a[(r, idx[c])]);
+            let (mut phi, kp, mut mp) = (permute(&phi), permute(&kp), permute(&mp));
             let mut lambda = lambda;
             let mut n_rigid = lambda.iter().filter(|l| l.abs() <= rigid_thr).count();
-            let mut res = residuals(k, m, &lambda, phi.as_ref(), n_rigid, scale, ctx.par);
-            ctx.matvecs += 2 * count;
+            // K φ and M φ are at hand: the residuals need no further products
+            let mut res = residuals_from(kp.as_ref(), mp.as_ref(), &lambda, n_rigid, scale);
             worst_residual = res.iter().copied().fold(0.0, f64::max);
             // Ill-conditioned pencils (shells: drilling and rotary DOFs put λ_max/λ₁ near
             // 1e11) can leave the Ritz vectors' true residual above the target although
@@ -727,19 +733,17 @@ where
                 && count - n_rigid >= params.n_modes
             {
                 refine_steps += 1;
-                let mut x = sym_lower_mul(m, phi.as_ref(), ctx.par);
-                ctx.matvecs += count;
+                let mut x = mp.clone();
                 ctx.solve(x.as_mut());
-                if let Some((l2, p2)) = rayleigh_ritz(k, m, x.as_ref(), ctx.par) {
+                if let Some((l2, p2, kp2, mp2)) = rayleigh_ritz(k, m, x.as_ref(), ctx.par) {
                     ctx.matvecs += 2 * count;
                     let nr2 = l2.iter().filter(|l| l.abs() <= rigid_thr).count();
-                    let r2 = residuals(k, m, &l2, p2.as_ref(), nr2, scale, ctx.par);
-                    ctx.matvecs += 2 * count;
+                    let r2 = residuals_from(kp2.as_ref(), mp2.as_ref(), &l2, nr2, scale);
                     let w2 = r2.iter().copied().fold(0.0, f64::max);
                     if w2 >= worst_residual {
                         break;
                     }
-                    (lambda, phi, n_rigid, res, worst_residual) = (l2, p2, nr2, r2, w2);
+                    (lambda, phi, mp, n_rigid, res, worst_residual) = (l2, p2, mp2, nr2, r2, w2);
                 } else {
                     break;
                 }
@@ -854,30 +858,64 @@ where
     }
 }
 
+/// Eigenvalues, `φ`, `Kφ` and `Mφ` of a Rayleigh–Ritz step.
+type RitzBlock = (Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
+
 /// Rayleigh–Ritz on the span of `x`: M-orthonormalise (Cholesky of `XᵀMX`), solve the small
-/// symmetric problem `QᵀKQ u = λ u`, return the eigenvalues ascending and `φ = Q U`
-/// (M-normalised). `None` if `XᵀMX` is not positive definite.
+/// symmetric problem `QᵀKQ u = λ u`, return the eigenvalues ascending, `φ = Q U`
+/// (M-normalised), `Kφ = (KQ) U` and `Mφ = (MX) L⁻ᵀ U`. `None` if `XᵀMX` is not positive
+/// definite.
 fn rayleigh_ritz(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     x: MatRef<'_, f64>,
     par: Par,
-) -> Option<(Vec<f64>, Mat<f64>)> {
+) -> Option<RitzBlock> {
     let c = x.ncols();
     let mx = sym_lower_mul(m, x, par);
     let g = mm(x.transpose(), mx.as_ref(), par);
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
-    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ
-    let mut qt = x.transpose().to_owned();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(llt.L(), qt.as_mut(), par);
-    let q = qt.transpose().to_owned();
+    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ (and M Q = (M X) L⁻ᵀ alike)
+    let lower_solve = |a: MatRef<'_, f64>| {
+        let mut at = a.transpose().to_owned();
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(llt.L(), at.as_mut(), par);
+        at.transpose().to_owned()
+    };
+    let q = lower_solve(x);
+    let mq = lower_solve(mx.as_ref());
     let kq = sym_lower_mul(k, q.as_ref(), par);
     let h = mm(q.transpose(), kq.as_ref(), par);
     let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;
     let lam: Vec<f64> = (0..c).map(|i| evd.S().column_vector()[i]).collect();
-    Some((lam, mm(q.as_ref(), evd.U(), par)))
+    Some((
+        lam,
+        mm(q.as_ref(), evd.U(), par),
+        mm(kq.as_ref(), evd.U(), par),
+        mm(mq.as_ref(), evd.U(), par),
+    ))
+}
+
+/// Relative residuals from `Kφ` and `Mφ` (see [`EigenSolution::relative_residuals`]).
+fn residuals_from(
+    kp: MatRef<'_, f64>,
+    mp: MatRef<'_, f64>,
+    lambda: &[f64],
+    n_rigid: usize,
+    scale: f64,
+) -> Vec<f64> {
+    (0..lambda.len())
+        .map(|i| {
+            let r = kp.col(i) - mp.col(i) * faer::Scale(lambda[i]);
+            let den = if i < n_rigid {
+                scale * mp.col(i).norm_l2()
+            } else {
+                kp.col(i).norm_l2()
+            };
+            r.norm_l2() / den.max(f64::MIN_POSITIVE)
+        })
+        .collect()
 }
 
 /// The Ritz values ranked for completion (see the module docs).

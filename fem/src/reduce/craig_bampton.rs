@@ -27,7 +27,7 @@ use super::body::{
 };
 use super::damping::damping_ratios;
 use super::spider::InterfaceSystem;
-use super::stress_modes::stress_modes;
+use super::stress_modes::StressOperators;
 use super::{ModeSelection, ReduceError, ReduceOptions};
 use crate::constraint::DOF_NAMES;
 use crate::eigen::{
@@ -97,21 +97,24 @@ pub struct ReduceInfo {
     /// Assembly and spider elimination (s).
     pub system_s: f64,
     /// Craig–Bampton: constraint modes, fixed-interface modes, projection and
-    /// orthonormalisation (s).
+    /// orthonormalisation (s); the full-DOF shapes (overlapping the Sturm check) and the
+    /// elements' stress operators and mass properties (concurrent with the eigen-solver) run
+    /// inside this wall time.
     pub craig_bampton_s: f64,
     /// Of which the fixed-interface Lanczos iterations (s).
     pub eigen_s: f64,
-    /// Shapes, stress modes and mass properties (s).
+    /// After the Craig–Bampton step: stress operators applied to the shapes, the body (s).
     pub recovery_s: f64,
     /// Everything (s).
     pub total_s: f64,
     /// The phases of the Craig–Bampton step.
     pub craig_bampton: CraigBamptonTiming,
-    /// Of the recovery: full-DOF shapes `T Q` expanded through the spiders (s).
+    /// Full-DOF shapes `T Q` expanded through the spiders (s; overlaps the Sturm check).
     pub shapes_s: f64,
-    /// Of the recovery: stress modes (s).
+    /// Stress modes: the elements' stress operators (concurrent with the eigen-solver) and
+    /// their application to the shapes (s).
     pub stress_s: f64,
-    /// Of the recovery: mass properties (s).
+    /// Mass properties (s; concurrent with the eigen-solver).
     pub mass_properties_s: f64,
     /// The fixed-interface eigen-solver's diagnostics (factorisations, solves, nnz(L), ...).
     pub eigen: EigenInfo,
@@ -508,13 +511,11 @@ fn mass_properties(
 
 /// What [`reduce`] recovers from the Craig–Bampton result while the Sturm check runs.
 struct Recovery {
+    /// Translations of every shape (f32) for the body file.
     shapes: Vec<f32>,
-    stress: Option<super::stress_modes::StressModes>,
-    mass_properties: MassProperties,
+    /// Full-DOF shapes, column-major.
+    full: Vec<f64>,
     shapes_s: f64,
-    stress_s: f64,
-    mass_properties_s: f64,
-    recovery_s: f64,
 }
 
 /// Reduce `model` to a flexible body: interface system, Craig–Bampton, orthonormalisation,
@@ -532,59 +533,62 @@ pub fn reduce(
     let sys = InterfaceSystem::new(model, &opts.interface, &opts.ground, opts.mass)?;
     let system_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    // Shapes, stress modes and mass properties overlap the Sturm check's factorisation.
+    // The shapes overlap the Sturm check's factorisation; the elements' stress operators and
+    // the mass properties, which need no modes, are built while the (sequential) eigen-solver
+    // runs.
     let recover = |cb: &CraigBampton| -> Result<Recovery, ReduceError> {
         let t2 = Instant::now();
         let nn = cb.q.nrows();
-        let (shapes_part, mass_part) = rayon::join(
-            || {
-                let t_shapes = Instant::now();
-                let psi = &cb.t * &cb.q;
-                let n_nodes = model.mesh.nodes.len();
-                // full-DOF shapes (column-major, one column per shape), their f32 translations
-                let nf = 6 * n_nodes;
-                let mut full = vec![0.0f64; nf * nn];
-                let mut shapes = vec![0.0f32; nn * n_nodes * 3];
-                {
-                    use rayon::prelude::*;
-                    full.par_chunks_mut(nf)
-                        .zip(shapes.par_chunks_mut(3 * n_nodes))
-                        .enumerate()
-                        .for_each(|(j, (u, sh))| {
-                            let col = psi.col(j).try_as_col_major().expect("contiguous column");
-                            sys.expand_into(col.as_slice(), u);
-                            for (node, s3) in sh.chunks_exact_mut(3).enumerate() {
-                                for (k, s) in s3.iter_mut().enumerate() {
-                                    *s = u[6 * node + k] as f32;
-                                }
-                            }
-                        });
-                }
-                let shapes_s = t_shapes.elapsed().as_secs_f64();
-                let t_stress = Instant::now();
-                let full = MatRef::from_column_major_slice(&full, nf, nn);
-                let stress = opts.stress_modes.then(|| stress_modes(model, full));
-                (shapes, stress, shapes_s, t_stress.elapsed().as_secs_f64())
-            },
-            || {
-                let t_mass = Instant::now();
-                let mp = mass_properties(model, &sys, opts, opts.mass);
-                (mp, t_mass.elapsed().as_secs_f64())
-            },
-        );
-        let (shapes, stress, shapes_s, stress_s) = shapes_part;
+        let psi = &cb.t * &cb.q;
+        let n_nodes = model.mesh.nodes.len();
+        // full-DOF shapes (column-major, one column per shape), their f32 translations
+        let nf = 6 * n_nodes;
+        let mut full = vec![0.0f64; nf * nn];
+        let mut shapes = vec![0.0f32; nn * n_nodes * 3];
+        {
+            use rayon::prelude::*;
+            full.par_chunks_mut(nf)
+                .zip(shapes.par_chunks_mut(3 * n_nodes))
+                .enumerate()
+                .for_each(|(j, (u, sh))| {
+                    let col = psi.col(j).try_as_col_major().expect("contiguous column");
+                    sys.expand_into(col.as_slice(), u);
+                    for (node, s3) in sh.chunks_exact_mut(3).enumerate() {
+                        for (k, s) in s3.iter_mut().enumerate() {
+                            *s = u[6 * node + k] as f32;
+                        }
+                    }
+                });
+        }
         Ok(Recovery {
             shapes,
-            stress,
-            mass_properties: mass_part.0?,
-            shapes_s,
-            stress_s,
-            mass_properties_s: mass_part.1,
-            recovery_s: t2.elapsed().as_secs_f64(),
+            full,
+            shapes_s: t2.elapsed().as_secs_f64(),
         })
     };
-    let (cb, rec) = craig_bampton_with(&sys, model, opts.modes, &opts.eigen, recover)?;
-    let cb_s = t1.elapsed().as_secs_f64() - rec.recovery_s;
+    let (cb_res, (ops, mass_part)) = rayon::join(
+        || craig_bampton_with(&sys, model, opts.modes, &opts.eigen, recover),
+        || {
+            let t = Instant::now();
+            let ops = opts.stress_modes.then(|| StressOperators::new(model));
+            let ops_s = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let mp = mass_properties(model, &sys, opts, opts.mass);
+            ((ops, ops_s), (mp, t.elapsed().as_secs_f64()))
+        },
+    );
+    let (cb, rec) = cb_res?;
+    let cb_s = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let (ops, ops_s) = ops;
+    let (mass_properties, mass_properties_s) = (mass_part.0?, mass_part.1);
+    let nn = cb.q.nrows();
+    let full = MatRef::from_column_major_slice(&rec.full, 6 * model.mesh.nodes.len(), nn);
+    let stress = ops.map(|o| o.apply(model, full));
+    let stress_s = ops_s + t2.elapsed().as_secs_f64();
+    let Recovery {
+        shapes, shapes_s, ..
+    } = rec;
     let t2 = Instant::now();
     let nn = cb.q.nrows();
     let freqs: Vec<f64> = cb
@@ -601,15 +605,6 @@ pub fn reduce(
             rigid_body: j < cb.n_rigid,
         })
         .collect();
-    let Recovery {
-        shapes,
-        stress,
-        mass_properties,
-        shapes_s,
-        stress_s,
-        mass_properties_s,
-        recovery_s,
-    } = rec;
     let nb = cb.n_boundary;
     let interface_rows = row_major(cb.q.as_ref().subrows(0, nb));
     let modal_mass = row_major((cb.q.transpose() * &cb.m_hat * &cb.q).as_ref());
@@ -683,7 +678,7 @@ pub fn reduce(
         system_s,
         craig_bampton_s: cb_s,
         eigen_s: cb.eigen_info.iteration_time.as_secs_f64(),
-        recovery_s: recovery_s + t2.elapsed().as_secs_f64(),
+        recovery_s: t2.elapsed().as_secs_f64(),
         total_s: t0.elapsed().as_secs_f64(),
         craig_bampton: cb.timing,
         shapes_s,

@@ -25,7 +25,7 @@ pub use body::{BodyError, FORMAT_VERSION, MAGIC, MeshSource, ReducedBody, fnv1a6
 pub use craig_bampton::{CraigBampton, ReduceInfo, craig_bampton, reduce};
 pub use damping::{Damping, adams_default_ratio, damping_ratios};
 pub use spider::{InterfaceSystem, ResolvedPoint};
-pub use stress_modes::stress_modes;
+pub use stress_modes::{StressOperators, stress_modes};
 
 use crate::constraint::Fix;
 use crate::eigen::{EigenError, EigenParams};

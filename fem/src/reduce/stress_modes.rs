@@ -78,101 +78,137 @@ pub fn element_stress(model: &ShellModel, k: usize, u: &[f64]) -> ShellStress {
     }
 }
 
-/// The stored components as a linear map of the element's DOFs: `S_e` (6 × `nd`, column `d`
+/// The stored components as a linear map of each element's DOFs: `S_e` (6 × `nd`, column `d`
 /// the components for the unit displacement of element DOF `d`), by `nd` evaluations of
-/// [`element_stress`] (the centroid stresses are linear in the displacements).
-fn stress_operator(model: &ShellModel, k: usize) -> Vec<[f64; STRESS_COMPONENTS]> {
-    let nodes = model.element_nodes(k);
-    let nd = 6 * nodes.len();
-    let mut unit = SVector::<f64, 24>::zeros();
-    (0..nd)
-        .map(|d| {
-            unit[d] = 1.0;
-            let s = match &model.elements[k] {
-                ShellElement::Quad(q) => q.stress_at_centroid(&unit),
-                ShellElement::Triangle(t) => {
-                    t.stress_at_centroid(&SVector::<f64, 18>::from_fn(|i, _| unit[i]))
+/// [`element_stress`] (the centroid stresses are linear in the displacements). Built once per
+/// model (it does not depend on the shapes, so a reduction builds it while the eigen-solver
+/// runs) and applied to any number of shapes by [`StressOperators::apply`].
+#[derive(Debug, Clone)]
+pub struct StressOperators {
+    /// Per element: offset of its `nd · 6` values in `values`.
+    offsets: Vec<usize>,
+    /// `S_e` column by column (DOF `d`: the 6 components).
+    values: Vec<f64>,
+}
+
+impl StressOperators {
+    /// Build `S_e` for every shell element of `model` (in parallel).
+    pub fn new(model: &ShellModel) -> Self {
+        let ne = model.elements.len();
+        let mut offsets = Vec::with_capacity(ne + 1);
+        offsets.push(0);
+        for k in 0..ne {
+            offsets.push(offsets[k] + 6 * model.element_nodes(k).len() * STRESS_COMPONENTS);
+        }
+        let mut values = vec![0.0f64; offsets[ne]];
+        const CHUNK: usize = 256;
+        // chunks of whole elements
+        let mut parts: Vec<(usize, &mut [f64])> = Vec::new();
+        let mut rest = values.as_mut_slice();
+        for c in 0..ne.div_ceil(CHUNK) {
+            let (k0, k1) = (c * CHUNK, ((c + 1) * CHUNK).min(ne));
+            let (head, tail) = rest.split_at_mut(offsets[k1] - offsets[k0]);
+            parts.push((k0, head));
+            rest = tail;
+        }
+        parts.into_par_iter().for_each(|(k0, out)| {
+            let mut pos = 0;
+            let mut k = k0;
+            while pos < out.len() {
+                let nd = 6 * model.element_nodes(k).len();
+                let mut unit = SVector::<f64, 24>::zeros();
+                for d in 0..nd {
+                    unit[d] = 1.0;
+                    let s = match &model.elements[k] {
+                        ShellElement::Quad(q) => q.stress_at_centroid(&unit),
+                        ShellElement::Triangle(t) => {
+                            t.stress_at_centroid(&SVector::<f64, 18>::from_fn(|i, _| unit[i]))
+                        }
+                    };
+                    unit[d] = 0.0;
+                    out[pos..pos + STRESS_COMPONENTS].copy_from_slice(&components(&s));
+                    pos += STRESS_COMPONENTS;
                 }
-            };
-            unit[d] = 0.0;
-            components(&s)
-        })
+                k += 1;
+            }
+        });
+        StressOperators { offsets, values }
+    }
+
+    /// Stress modes of the full-DOF shapes `shapes` (`6 · nodes × modes`):
+    /// `σ_e,i = S_e u_e,i` for every element and shape.
+    pub fn apply(&self, model: &ShellModel, shapes: MatRef<'_, f64>) -> StressModes {
+        let ne = model.elements.len();
+        let nm = shapes.ncols();
+        let mut values = vec![0.0f32; nm * ne * STRESS_COMPONENTS];
+        values
+            .par_chunks_mut(ne * STRESS_COMPONENTS)
+            .enumerate()
+            .for_each(|(i, out)| {
+                let col = shapes.col(i);
+                for (k, o) in out.chunks_exact_mut(STRESS_COMPONENTS).enumerate() {
+                    let nodes = model.element_nodes(k);
+                    let op = &self.values[self.offsets[k]..self.offsets[k + 1]];
+                    let mut acc = [0.0f64; STRESS_COMPONENTS];
+                    for (d, sd) in op.chunks_exact(STRESS_COMPONENTS).enumerate() {
+                        let u = col[6 * nodes[d / 6] as usize + d % 6];
+                        if u != 0.0 {
+                            for (a, s) in acc.iter_mut().zip(sd) {
+                                *a += s * u;
+                            }
+                        }
+                    }
+                    for (o, a) in o.iter_mut().zip(acc) {
+                        *o = a as f32;
+                    }
+                }
+            });
+        StressModes {
+            element_tags: element_tags(model),
+            n_modes: nm,
+            values,
+        }
+    }
+}
+
+fn element_tags(model: &ShellModel) -> Vec<u64> {
+    model
+        .mesh_element
+        .iter()
+        .map(|&i| model.mesh.elements[i as usize].tag)
         .collect()
 }
 
 /// Stress modes of the full-DOF shapes `shapes` (`6 · nodes × modes`).
 ///
 /// With more modes than element DOFs (24 for a quad), each element's linear map `S_e` is
-/// built once from unit displacements and applied to every mode (`σ_e,i = S_e u_e,i`), so the
-/// element kernel runs 24 times per element instead of once per mode; otherwise the modes are
-/// evaluated directly. Both give the same stresses to round-off.
+/// built once from unit displacements and applied to every mode ([`StressOperators`]), so
+/// the element kernel runs 24 times per element instead of once per mode; otherwise the
+/// modes are evaluated directly. Both give the same stresses to round-off.
 pub fn stress_modes(model: &ShellModel, shapes: MatRef<'_, f64>) -> StressModes {
     let ne = model.elements.len();
     let nm = shapes.ncols();
-    let mut values = vec![0.0f32; nm * ne * STRESS_COMPONENTS];
     if nm > 24 {
-        const CHUNK: usize = 256;
-        let blocks: Vec<Vec<f32>> = (0..ne.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|c| {
-                let (k0, k1) = (c * CHUNK, ((c + 1) * CHUNK).min(ne));
-                let mut out = vec![0.0f32; (k1 - k0) * nm * STRESS_COMPONENTS];
-                for k in k0..k1 {
-                    let op = stress_operator(model, k);
-                    let nodes = model.element_nodes(k);
-                    for i in 0..nm {
-                        let col = shapes.col(i);
-                        let mut acc = [0.0f64; STRESS_COMPONENTS];
-                        for (d, sd) in op.iter().enumerate() {
-                            let u = col[6 * nodes[d / 6] as usize + d % 6];
-                            if u != 0.0 {
-                                for (a, s) in acc.iter_mut().zip(sd) {
-                                    *a += s * u;
-                                }
-                            }
-                        }
-                        let base = ((k - k0) * nm + i) * STRESS_COMPONENTS;
-                        for (o, a) in out[base..base + STRESS_COMPONENTS].iter_mut().zip(acc) {
-                            *o = a as f32;
-                        }
-                    }
-                }
-                out
-            })
-            .collect();
-        for (c, block) in blocks.iter().enumerate() {
-            for (kk, per) in block.chunks_exact(nm * STRESS_COMPONENTS).enumerate() {
-                let k = c * CHUNK + kk;
-                for i in 0..nm {
-                    let dst = (i * ne + k) * STRESS_COMPONENTS;
-                    values[dst..dst + STRESS_COMPONENTS]
-                        .copy_from_slice(&per[i * STRESS_COMPONENTS..(i + 1) * STRESS_COMPONENTS]);
+        return StressOperators::new(model).apply(model, shapes);
+    }
+    let mut values = vec![0.0f32; nm * ne * STRESS_COMPONENTS];
+    values
+        .par_chunks_mut(ne * STRESS_COMPONENTS)
+        .enumerate()
+        .for_each(|(i, out)| {
+            let u: Vec<f64> = shapes.col(i).iter().copied().collect();
+            for k in 0..ne {
+                let c = components(&element_stress(model, k, &u));
+                for (o, v) in out[k * STRESS_COMPONENTS..(k + 1) * STRESS_COMPONENTS]
+                    .iter_mut()
+                    .zip(c)
+                {
+                    *o = v as f32;
                 }
             }
-        }
-    } else {
-        values
-            .par_chunks_mut(ne * STRESS_COMPONENTS)
-            .enumerate()
-            .for_each(|(i, out)| {
-                let u: Vec<f64> = shapes.col(i).iter().copied().collect();
-                for k in 0..ne {
-                    let c = components(&element_stress(model, k, &u));
-                    for (o, v) in out[k * STRESS_COMPONENTS..(k + 1) * STRESS_COMPONENTS]
-                        .iter_mut()
-                        .zip(c)
-                    {
-                        *o = v as f32;
-                    }
-                }
-            });
-    }
+        });
     StressModes {
-        element_tags: model
-            .mesh_element
-            .iter()
-            .map(|&i| model.mesh.elements[i as usize].tag)
-            .collect(),
+        element_tags: element_tags(model),
         n_modes: nm,
         values,
     }
