@@ -19,7 +19,7 @@
 
 use std::time::Instant;
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, MatRef, Side};
 
 use super::body::{
@@ -185,33 +185,45 @@ where
         ));
     }
     // K_ii, M_ii (lower) and K_ib (dense).
+    // The interior numbering is increasing, so the interior rows of each interior column keep
+    // their sorted order: the blocks are cut out in place, without a triplet sort.
     let split = |a: &SparseColMat<usize, f64>, kib: Option<&mut Mat<f64>>| {
         let s = a.symbolic();
-        let mut trip = Vec::new();
         let mut kib = kib;
+        let mut col_ptr = Vec::with_capacity(ni + 1);
+        col_ptr.push(0usize);
+        let mut row_idx = Vec::with_capacity(a.compute_nnz());
+        let mut vals = Vec::with_capacity(a.compute_nnz());
         for c in 0..n {
+            let ic = pos_i[c];
             for p in s.col_range(c) {
                 let r = s.row_idx()[p];
                 let v = a.val()[p];
-                match (pos_i[r], pos_i[c]) {
-                    (ir, ic) if ir != usize::MAX && ic != usize::MAX => {
-                        trip.push(Triplet::new(ir, ic, v))
+                let ir = pos_i[r];
+                match (ir != usize::MAX, ic != usize::MAX) {
+                    (true, true) => {
+                        row_idx.push(ir);
+                        vals.push(v);
                     }
-                    (ir, usize::MAX) if ir != usize::MAX => {
+                    (true, false) => {
                         if let Some(m) = kib.as_deref_mut() {
                             m[(ir, pos_b[c])] += v;
                         }
                     }
-                    (usize::MAX, ic) if ic != usize::MAX => {
+                    (false, true) => {
                         if let Some(m) = kib.as_deref_mut() {
                             m[(ic, pos_b[r])] += v;
                         }
                     }
-                    _ => {}
+                    (false, false) => {}
                 }
             }
+            if ic != usize::MAX {
+                col_ptr.push(row_idx.len());
+            }
         }
-        SparseColMat::try_new_from_triplets(ni, ni, &trip).expect("interior indices in range")
+        let sym = SymbolicSparseColMat::new_checked(ni, ni, col_ptr, None, row_idx);
+        SparseColMat::new(sym, vals)
     };
     let ((kii, kib), mii) = rayon::join(
         || {
