@@ -337,6 +337,10 @@ where
     } else {
         let mut p = params.clone();
         p.n_modes = n_wanted;
+        // A basis of 5·nev columns (the eigen-solver's default is 4·nev + b): the 20 modes of
+        // the cabinets then converge without a thick restart (whose V·Y products cost more
+        // than the extra columns), and the completion check stops the basis early otherwise.
+        p.max_basis = p.max_basis.or(Some(5 * (n_wanted + 7) + p.block_size));
         // K_ii is positive definite (factored above), so shift at zero unless told otherwise
         match p.shift {
             None | Some(0.0) => {
