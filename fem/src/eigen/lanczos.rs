@@ -41,6 +41,20 @@
 //! | block size 6 → 8 (basis 64) / 12 | fewer passes over L, −20 % solve time | 84 solves, solve 4.2 → 3.7 s, iteration unchanged within noise; b = 12: 102 solves, slower. Kept 6 |
 //! | `Par::rayon(0)` for factorisation, solves and products | −30 % on 2 cores (quiet) | under load 2× slower (factor 16.3 s vs 9.5 s): kept `Par::Seq` |
 //! | Sturm factorisation by LDLᵀ or LLᵀ-speed kernels instead of LBLᵀ | −10 % of one factorisation | LLᵀ 3.72 s, LBLᵀ 4.17 s, LDLᵀ 3.64 s: not changed (LBLᵀ kept for a robust inertia) |
+//!
+//! Craig–Bampton of `cabinet_10k` (58,944 interior DOFs, 20 fixed-interface modes at σ = 0,
+//! nnz(L) 12.5 M; `cargo run --release -p fem --example reduce_bench -- meshes/cabinet_10k.msh`,
+//! machine at load 3–7, so compare counts rather than seconds):
+//!
+//! | change | predicted | measured |
+//! | --- | --- | --- |
+//! | the caller's `LLᵀ` at σ = 0 reused ([`solve_sparse_with_factor`]) | −1 factorisation | 3 → 2 factorisations per reduction (identical modes) |
+//! | completion checked on the small `T` after every block, not only on a full basis | fewer solves | 162 → 146 right-hand sides |
+//! | first CGS pass against the last two blocks only, full second pass | orthogonalisation −40 % | orthogonalisation 1.0–1.5 s → 0.6–0.9 s |
+//! | residuals from the `Kφ`, `Mφ` of the Rayleigh quotients; refinement returns its `Kφ`, `Mφ` | −4 products of 21 columns | Ritz phase 0.9 → 0.5 s |
+//! | basis 5·nev (Craig–Bampton only) | no thick restart | restarts 1 → 0, same 146 solves |
+//! | tolerance 1e-6 instead of 1e-8 | fewer solves | more: 206 (the true residual then misses 1e-8, refinement and a restart follow): kept 1e-8 |
+//! | block size 8 / 10 / 12 | fewer passes over L | 168 / 190 / 212 solves, no faster: kept 6 |
 
 use std::time::{Duration, Instant};
 

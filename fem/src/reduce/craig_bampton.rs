@@ -16,6 +16,12 @@
 //! retained shapes are `ψ = T Q` with `QᵀM̂Q = I`, `QᵀK̂Q = diag(ω²)`. The interface rows of
 //! `T` are `[I 0]`, so the interface DOFs of every shape are the first `nb` rows of `Q`: the
 //! interface motion is recovered exactly.
+//!
+//! **Work sharing.** One numeric `LLᵀ` of `K_ii` (σ = 0) gives the constraint modes and is the
+//! Lanczos' iteration factor ([`solve_sparse_with_factor_and`]); the Sturm check's
+//! factorisation (sequential) runs concurrently with the projection and the full-DOF shapes
+//! ([`craig_bampton_with`]); in [`reduce`] the elements' stress operators and the mass
+//! properties, which need no modes, are built concurrently with the whole eigen-solution.
 
 use std::time::Instant;
 
