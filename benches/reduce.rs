@@ -51,7 +51,7 @@ fn bench_reduce(c: &mut Criterion) {
     let mut g = c.benchmark_group("reduce");
     g.sample_size(10);
     g.warm_up_time(Duration::from_secs(1));
-    g.measurement_time(Duration::from_secs(30));
+    g.measurement_time(Duration::from_secs(40));
     g.bench_function("cabinet_10k, 4 interface points, 20 modes", |b| {
         b.iter(|| {
             reduce(
