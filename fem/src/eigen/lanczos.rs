@@ -41,6 +41,20 @@
 //! | block size 6 → 8 (basis 64) / 12 | fewer passes over L, −20 % solve time | 84 solves, solve 4.2 → 3.7 s, iteration unchanged within noise; b = 12: 102 solves, slower. Kept 6 |
 //! | `Par::rayon(0)` for factorisation, solves and products | −30 % on 2 cores (quiet) | under load 2× slower (factor 16.3 s vs 9.5 s): kept `Par::Seq` |
 //! | Sturm factorisation by LDLᵀ or LLᵀ-speed kernels instead of LBLᵀ | −10 % of one factorisation | LLᵀ 3.72 s, LBLᵀ 4.17 s, LDLᵀ 3.64 s: not changed (LBLᵀ kept for a robust inertia) |
+//!
+//! Craig–Bampton of `cabinet_10k` (58,944 interior DOFs, 20 fixed-interface modes at σ = 0,
+//! nnz(L) 12.5 M; `cargo run --release -p fem --example reduce_bench -- meshes/cabinet_10k.msh`,
+//! machine at load 3–7, so compare counts rather than seconds):
+//!
+//! | change | predicted | measured |
+//! | --- | --- | --- |
+//! | the caller's `LLᵀ` at σ = 0 reused ([`solve_sparse_with_factor`]) | −1 factorisation | 3 → 2 factorisations per reduction (identical modes) |
+//! | completion checked on the small `T` after every block, not only on a full basis | fewer solves | 162 → 146 right-hand sides |
+//! | first CGS pass against the last two blocks only, full second pass | orthogonalisation −40 % | orthogonalisation 1.0–1.5 s → 0.6–0.9 s |
+//! | residuals from the `Kφ`, `Mφ` of the Rayleigh quotients; refinement returns its `Kφ`, `Mφ` | −4 products of 21 columns | Ritz phase 0.9 → 0.5 s |
+//! | basis 5·nev (Craig–Bampton only) | no thick restart | restarts 1 → 0, same 146 solves |
+//! | tolerance 1e-6 instead of 1e-8 | fewer solves | more: 206 (the true residual then misses 1e-8, refinement and a restart follow): kept 1e-8 |
+//! | block size 8 / 10 / 12 | fewer passes over L | 168 / 190 / 212 solves, no faster: kept 6 |
 
 use std::time::{Duration, Instant};
 
@@ -50,7 +64,7 @@ use faer::{Mat, MatMut, MatRef, Par, Side};
 
 use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic};
 use super::spmv::{sym_lower_matmat, sym_lower_mul};
-use super::{EigenError, EigenInfo, EigenParams, EigenSolution, residuals, spectral_scale, to_hz};
+use super::{EigenError, EigenInfo, EigenParams, EigenSolution, spectral_scale, to_hz};
 
 /// Models with fewer DOFs than this go to the dense solver.
 const DENSE_FALLBACK_DOFS: usize = 48;
@@ -240,20 +254,39 @@ fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
 }
 
 /// `x -= V (Wᵀ x)` twice; returns the accumulated coefficients `Wᵀ x` (p × b).
-fn project_out(
+fn project_out(v: MatRef<'_, f64>, w: MatRef<'_, f64>, x: MatMut<'_, f64>, par: Par) -> Mat<f64> {
+    project_out_local_first(v, w, x, par, v.ncols())
+}
+
+/// Block classical Gram–Schmidt in two passes whose first pass runs over the last `local`
+/// columns of `V` only, the second over all of them; returns the accumulated `Wᵀ x`.
+///
+/// In the Lanczos step `x = Op V_j`, the components along all but the last two blocks vanish
+/// in exact arithmetic (`V_iᵀ M Op V_j = T_ij = 0` for `|i − j| > 1`) and are of the order of
+/// the loss of orthogonality in floating point, so the first pass of CGS2 ("twice is enough",
+/// Giraud, Langou & Rozložník 2005) only has large components to remove against the last two
+/// blocks; the full second pass then removes the small rest to working precision, exactly as
+/// CGS2's second pass. That halves the passes over the stored basis `V`, `W`.
+fn project_out_local_first(
     v: MatRef<'_, f64>,
     w: MatRef<'_, f64>,
     mut x: MatMut<'_, f64>,
     par: Par,
+    local: usize,
 ) -> Mat<f64> {
-    let mut h = Mat::<f64>::zeros(v.ncols(), x.ncols());
-    if v.ncols() == 0 {
+    let p = v.ncols();
+    let mut h = Mat::<f64>::zeros(p, x.ncols());
+    if p == 0 {
         return h;
     }
-    for _ in 0..2 {
-        let c = mm(w.transpose(), x.rb(), par);
-        faer::linalg::matmul::matmul(x.rb_mut(), faer::Accum::Add, v, c.as_ref(), -1.0, par);
-        h += &c;
+    let l0 = p - local.min(p);
+    for (from, ncols) in [(l0, p - l0), (0, p)] {
+        let vs = v.subcols(from, ncols);
+        let ws = w.subcols(from, ncols);
+        let c = mm(ws.transpose(), x.rb(), par);
+        faer::linalg::matmul::matmul(x.rb_mut(), faer::Accum::Add, vs, c.as_ref(), -1.0, par);
+        let mut hs = h.as_mut().subrows_mut(from, ncols);
+        hs += &c;
     }
     h
 }
@@ -385,11 +418,81 @@ pub fn solve_sparse_with_symbolic(
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
 ) -> Result<EigenSolution, EigenError> {
+    solve_with_retries::<(), NoWork>(sym, None, k, m, params, None).map(|(s, _)| s)
+}
+
+/// Like [`solve_sparse_with_symbolic`] with the iteration's factorisation of `K − σM` computed
+/// by the caller (for example the `LLᵀ` of `K_ii` at σ = 0 that a Craig–Bampton reduction has
+/// already used for its constraint modes): the iteration shift is `factor.shift()` and
+/// `params.shift` is ignored. The factor is consumed and freed before the Sturm check's own
+/// factorisation, so the peak memory is that of [`solve_sparse_with_symbolic`]; a retry after a
+/// failed Sturm check factors again. Same answer as [`solve_sparse_with_symbolic`] with
+/// `params.shift = Some(factor.shift())` (same start block, same iteration).
+///
+/// # Errors
+/// As [`solve_sparse`]; [`EigenError::InvalidParameter`] if `factor` does not belong to `sym`.
+pub fn solve_sparse_with_factor<'s>(
+    sym: &'s ShiftedSymbolic,
+    factor: ShiftedFactor<'s>,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+) -> Result<EigenSolution, EigenError> {
+    solve_sparse_with_factor_and(sym, factor, k, m, params, |_| ()).map(|(s, ())| s)
+}
+
+/// Like [`solve_sparse_with_factor`], and runs `work` on the converged, residual-checked modes
+/// **concurrently with the Sturm check's factorisation** (`rayon::join`: on two cores the
+/// check's sequential factorisation and the caller's post-processing overlap). `work`'s result
+/// is returned only if the Sturm check passes; after a failed check the solve is retried (see
+/// [`solve_sparse_with_symbolic`]) and `work` runs again on the new modes. The solution's
+/// `info` seen by `work` lacks the Sturm check's factorisation and count.
+///
+/// # Errors
+/// As [`solve_sparse_with_factor`].
+pub fn solve_sparse_with_factor_and<'s, R, F>(
+    sym: &'s ShiftedSymbolic,
+    factor: ShiftedFactor<'s>,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+    work: F,
+) -> Result<(EigenSolution, R), EigenError>
+where
+    R: Send,
+    F: Fn(&EigenSolution) -> R + Sync,
+{
+    if !std::ptr::eq(factor.symbolic(), sym) {
+        return Err(EigenError::InvalidParameter {
+            name: "factor",
+            reason: "the factorisation was not made from this symbolic analysis".into(),
+        });
+    }
+    let mut p = params.clone();
+    p.shift = Some(factor.shift());
+    let (sol, r) = solve_with_retries(sym, Some(factor), k, m, &p, Some(&work))?;
+    Ok((sol, r.expect("work ran")))
+}
+
+type NoWork = fn(&EigenSolution);
+
+fn solve_with_retries<'s, R, F>(
+    sym: &'s ShiftedSymbolic,
+    mut factor: Option<ShiftedFactor<'s>>,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+    work: Option<&F>,
+) -> Result<(EigenSolution, Option<R>), EigenError>
+where
+    R: Send,
+    F: Fn(&EigenSolution) -> R + Sync,
+{
     let mut p = params.clone();
     let mut retries = 0;
     let mut spent = EigenInfo::default();
     loop {
-        match solve_once(sym, k, m, &p, &mut spent) {
+        match solve_once(sym, factor.take(), k, m, &p, &mut spent, work) {
             Err(EigenError::MissedModes {
                 expected, found, ..
             }) if retries < STURM_RETRIES => {
@@ -400,9 +503,9 @@ pub fn solve_sparse_with_symbolic(
                     .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                     .wrapping_add(retries as u64);
             }
-            Ok(mut sol) => {
+            Ok((mut sol, r)) => {
                 sol.info.sturm_retries = retries;
-                return Ok(sol);
+                return Ok((sol, r));
             }
             Err(e) => return Err(e),
         }
@@ -413,13 +516,19 @@ pub fn solve_sparse_with_symbolic(
 pub const STURM_RETRIES: usize = 2;
 
 /// One solve; `spent` accumulates the work of failed attempts (added to the final info).
-fn solve_once(
-    sym: &ShiftedSymbolic,
+fn solve_once<'s, R, F>(
+    sym: &'s ShiftedSymbolic,
+    given: Option<ShiftedFactor<'s>>,
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     params: &EigenParams,
     spent: &mut EigenInfo,
-) -> Result<EigenSolution, EigenError> {
+    work: Option<&F>,
+) -> Result<(EigenSolution, Option<R>), EigenError>
+where
+    R: Send,
+    F: Fn(&EigenSolution) -> R + Sync,
+{
     check_params(params)?;
     let n = super::factor::check_pencil(k, m)?;
     if n != sym.n() {
@@ -438,7 +547,10 @@ fn solve_once(
         shifts: vec![sigma],
         ..Default::default()
     };
-    let factor = factor_at(sym, k, m, sigma, params, &mut info)?;
+    let factor = match given {
+        Some(f) => f,
+        None => factor_at(sym, k, m, sigma, params, &mut info)?,
+    };
     let nu_sigma = factor.inertia().negative;
     let t_iter = Instant::now();
 
@@ -500,6 +612,8 @@ fn solve_once(
     let mut worst_residual = f64::INFINITY;
     let mut last_converged;
     let wanted_base = params.n_modes + nu_sigma;
+    // the wanted modes, the guard and one block of slack before an early check pays
+    let early_check_from = (wanted_base + 2 + b).min(mcap);
     loop {
         // ---- expand the basis to mcap complete columns ----
         while j + b <= mcap {
@@ -508,11 +622,12 @@ fn solve_once(
             info.iterations += 1;
             let t_o = Instant::now();
             let ref_norm: Vec<f64> = (0..b).map(|c| u.col(c).norm_l2()).collect();
-            let h = project_out(
+            let h = project_out_local_first(
                 v.subcols(0, j + b),
                 w.subcols(0, j + b),
                 u.as_mut(),
                 ctx.par,
+                2 * b,
             );
             // T[0..j+b, j..j+b] = H (the diagonal block symmetrised)
             for c in 0..b {
@@ -545,6 +660,28 @@ fn solve_once(
             }
             j += b;
             info.orthogonalization_time += t_o.elapsed();
+            // Early exit: a Rayleigh–Ritz on the small T (no n-sized work) once the basis can
+            // hold the wanted modes; the full basis is not built when they have converged.
+            if j + b <= mcap && j >= early_check_from {
+                let t_e = Instant::now();
+                let done = {
+                    let tm = t.submatrix(0, 0, j, j).to_owned();
+                    match tm.self_adjoint_eigen(Side::Lower) {
+                        Ok(evd) => {
+                            let theta: Vec<f64> =
+                                (0..j).map(|i| evd.S().column_vector()[i]).collect();
+                            let by = mm(t.submatrix(j, 0, b, j), evd.U(), ctx.par);
+                            let rho: Vec<f64> = (0..j).map(|i| by.col(i).norm_l2()).collect();
+                            select(&theta, &rho, sigma, tol, rigid_thr, nu_sigma, params).complete
+                        }
+                        Err(_) => false,
+                    }
+                };
+                info.ritz_time += t_e.elapsed();
+                if done {
+                    break;
+                }
+            }
         }
         let t_r = Instant::now();
 
@@ -558,58 +695,46 @@ fn solve_once(
         let bfull = t.submatrix(j, 0, b, j).to_owned();
         let by = mm(bfull.as_ref(), y.as_ref(), ctx.par); // b × j
         let rho: Vec<f64> = (0..j).map(|i| by.col(i).norm_l2()).collect();
-        let mut order: Vec<usize> = (0..j).collect();
-        order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs()));
+        let sel_info = select(&theta, &rho, sigma, tol, rigid_thr, nu_sigma, params);
+        let Selection {
+            order,
+            lead,
+            sel,
+            n_rigid_c,
+            count,
+            complete,
+        } = sel_info;
         let lam = |i: usize| sigma + 1.0 / theta[i];
-        let conv = |i: usize, tol: f64| rho[i] <= tol * theta[i].abs();
-        let lead: Vec<usize> = order
-            .iter()
-            .copied()
-            .take_while(|&i| conv(i, tol))
-            .collect();
         last_converged = lead.len();
-        let n_neg = lead.iter().filter(|&&i| theta[i] < 0.0).count();
-        let mut sel: Vec<usize> = lead.clone();
-        sel.sort_by(|&a, &c| lam(a).total_cmp(&lam(c)));
-        let n_rigid_c = sel.iter().filter(|&&i| lam(i).abs() <= rigid_thr).count();
-        let mut count = n_rigid_c + params.n_modes;
-        let mut complete = n_neg >= nu_sigma && count < sel.len();
-        if complete {
-            while count < sel.len() {
-                let top = lam(sel[count - 1]);
-                if (lam(sel[count]) - top).abs()
-                    <= params.cluster_tolerance * top.abs().max(rigid_thr)
-                {
-                    count += 1;
-                } else {
-                    break;
-                }
-            }
-            complete = count < sel.len();
-        }
         if complete {
             // ---- extract, refine by Rayleigh quotients, verify residuals ----
             let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
             let mut phi = mm(v.subcols(0, j), ysel.as_ref(), ctx.par);
-            let kp = sym_lower_mul(k, phi.as_ref(), ctx.par);
-            let mp = sym_lower_mul(m, phi.as_ref(), ctx.par);
+            let mut kp = sym_lower_mul(k, phi.as_ref(), ctx.par);
+            let mut mp = sym_lower_mul(m, phi.as_ref(), ctx.par);
             ctx.matvecs += 2 * count;
             let mut lambda = Vec::with_capacity(count);
             for c in 0..count {
                 let mm = phi.col(c).transpose() * mp.col(c);
                 let kk = phi.col(c).transpose() * kp.col(c);
                 lambda.push(kk / mm);
+                let s = faer::Scale(1.0 / mm.sqrt());
                 let mut pc = phi.col_mut(c);
-                pc *= faer::Scale(1.0 / mm.sqrt());
+                pc *= s;
+                let mut kc = kp.col_mut(c);
+                kc *= s;
+                let mut mc = mp.col_mut(c);
+                mc *= s;
             }
             let mut idx: Vec<usize> = (0..count).collect();
             idx.sort_by(|&a, &c| lambda[a].total_cmp(&lambda[c]));
             let lambda: Vec<f64> = idx.iter().map(|&i| lambda[i]).collect();
-            let mut phi = Mat::<f64>::from_fn(n, count, |r, c| phi[(r, idx[c])]);
+            let permute = |a: &Mat<f64>| Mat::<f64>::from_fn(n, count, |r, c| a[(r, idx[c])]);
+            let (mut phi, kp, mut mp) = (permute(&phi), permute(&kp), permute(&mp));
             let mut lambda = lambda;
             let mut n_rigid = lambda.iter().filter(|l| l.abs() <= rigid_thr).count();
-            let mut res = residuals(k, m, &lambda, phi.as_ref(), n_rigid, scale, ctx.par);
-            ctx.matvecs += 2 * count;
+            // K φ and M φ are at hand: the residuals need no further products
+            let mut res = residuals_from(kp.as_ref(), mp.as_ref(), &lambda, n_rigid, scale);
             worst_residual = res.iter().copied().fold(0.0, f64::max);
             // Ill-conditioned pencils (shells: drilling and rotary DOFs put λ_max/λ₁ near
             // 1e11) can leave the Ritz vectors' true residual above the target although
@@ -622,19 +747,17 @@ fn solve_once(
                 && count - n_rigid >= params.n_modes
             {
                 refine_steps += 1;
-                let mut x = sym_lower_mul(m, phi.as_ref(), ctx.par);
-                ctx.matvecs += count;
+                let mut x = mp.clone();
                 ctx.solve(x.as_mut());
-                if let Some((l2, p2)) = rayleigh_ritz(k, m, x.as_ref(), ctx.par) {
+                if let Some((l2, p2, kp2, mp2)) = rayleigh_ritz(k, m, x.as_ref(), ctx.par) {
                     ctx.matvecs += 2 * count;
                     let nr2 = l2.iter().filter(|l| l.abs() <= rigid_thr).count();
-                    let r2 = residuals(k, m, &l2, p2.as_ref(), nr2, scale, ctx.par);
-                    ctx.matvecs += 2 * count;
+                    let r2 = residuals_from(kp2.as_ref(), mp2.as_ref(), &l2, nr2, scale);
                     let w2 = r2.iter().copied().fold(0.0, f64::max);
                     if w2 >= worst_residual {
                         break;
                     }
-                    (lambda, phi, n_rigid, res, worst_residual) = (l2, p2, nr2, r2, w2);
+                    (lambda, phi, mp, n_rigid, res, worst_residual) = (l2, p2, mp2, nr2, r2, w2);
                 } else {
                     break;
                 }
@@ -663,18 +786,52 @@ fn solve_once(
                 info.solve_time += spent.solve_time;
                 info.orthogonalization_time += spent.orthogonalization_time;
                 info.ritz_time += spent.ritz_time;
-                if let Err(e) = sturm_inner(sym, k, m, &lambda, sigma_c, params, &mut info) {
-                    *spent = info;
-                    return Err(e);
-                }
-                return Ok(EigenSolution {
+                let mut sol = EigenSolution {
                     frequencies_hz: to_hz(&lambda),
                     eigenvalues: lambda,
                     vectors: phi,
                     n_rigid,
                     relative_residuals: res,
                     info,
-                });
+                };
+                let mut sturm_info = EigenInfo::default();
+                let (check, extra) = match work {
+                    Some(f) => rayon::join(
+                        || {
+                            sturm_inner(
+                                sym,
+                                k,
+                                m,
+                                &sol.eigenvalues,
+                                sigma_c,
+                                params,
+                                &mut sturm_info,
+                            )
+                        },
+                        || Some(f(&sol)),
+                    ),
+                    None => (
+                        sturm_inner(
+                            sym,
+                            k,
+                            m,
+                            &sol.eigenvalues,
+                            sigma_c,
+                            params,
+                            &mut sturm_info,
+                        ),
+                        None,
+                    ),
+                };
+                sol.info.factorizations += sturm_info.factorizations;
+                sol.info.factorization_time += sturm_info.factorization_time;
+                sol.info.sturm_count = sturm_info.sturm_count;
+                sol.info.sturm_shift = sturm_info.sturm_shift;
+                if let Err(e) = check {
+                    *spent = sol.info;
+                    return Err(e);
+                }
+                return Ok((sol, extra));
             }
             tol = (tol * 1e-2).max(1e-15);
         }
@@ -715,28 +872,121 @@ fn solve_once(
     }
 }
 
+/// Eigenvalues, `φ`, `Kφ` and `Mφ` of a Rayleigh–Ritz step.
+type RitzBlock = (Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
+
 /// Rayleigh–Ritz on the span of `x`: M-orthonormalise (Cholesky of `XᵀMX`), solve the small
-/// symmetric problem `QᵀKQ u = λ u`, return the eigenvalues ascending and `φ = Q U`
-/// (M-normalised). `None` if `XᵀMX` is not positive definite.
+/// symmetric problem `QᵀKQ u = λ u`, return the eigenvalues ascending, `φ = Q U`
+/// (M-normalised), `Kφ = (KQ) U` and `Mφ = (MX) L⁻ᵀ U`. `None` if `XᵀMX` is not positive
+/// definite.
 fn rayleigh_ritz(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
     x: MatRef<'_, f64>,
     par: Par,
-) -> Option<(Vec<f64>, Mat<f64>)> {
+) -> Option<RitzBlock> {
     let c = x.ncols();
     let mx = sym_lower_mul(m, x, par);
     let g = mm(x.transpose(), mx.as_ref(), par);
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
-    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ
-    let mut qt = x.transpose().to_owned();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(llt.L(), qt.as_mut(), par);
-    let q = qt.transpose().to_owned();
+    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ (and M Q = (M X) L⁻ᵀ alike)
+    let lower_solve = |a: MatRef<'_, f64>| {
+        let mut at = a.transpose().to_owned();
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(llt.L(), at.as_mut(), par);
+        at.transpose().to_owned()
+    };
+    let q = lower_solve(x);
+    let mq = lower_solve(mx.as_ref());
     let kq = sym_lower_mul(k, q.as_ref(), par);
     let h = mm(q.transpose(), kq.as_ref(), par);
     let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;
     let lam: Vec<f64> = (0..c).map(|i| evd.S().column_vector()[i]).collect();
-    Some((lam, mm(q.as_ref(), evd.U(), par)))
+    Some((
+        lam,
+        mm(q.as_ref(), evd.U(), par),
+        mm(kq.as_ref(), evd.U(), par),
+        mm(mq.as_ref(), evd.U(), par),
+    ))
+}
+
+/// Relative residuals from `Kφ` and `Mφ` (see [`EigenSolution::relative_residuals`]).
+fn residuals_from(
+    kp: MatRef<'_, f64>,
+    mp: MatRef<'_, f64>,
+    lambda: &[f64],
+    n_rigid: usize,
+    scale: f64,
+) -> Vec<f64> {
+    (0..lambda.len())
+        .map(|i| {
+            let r = kp.col(i) - mp.col(i) * faer::Scale(lambda[i]);
+            let den = if i < n_rigid {
+                scale * mp.col(i).norm_l2()
+            } else {
+                kp.col(i).norm_l2()
+            };
+            r.norm_l2() / den.max(f64::MIN_POSITIVE)
+        })
+        .collect()
+}
+
+/// The Ritz values ranked for completion (see the module docs).
+struct Selection {
+    /// All Ritz indices by decreasing `|θ|`.
+    order: Vec<usize>,
+    /// The leading run of converged ones.
+    lead: Vec<usize>,
+    /// `lead` by ascending λ.
+    sel: Vec<usize>,
+    /// Rigid-body modes among `sel`.
+    n_rigid_c: usize,
+    /// Modes to report (rigid + `n_modes` + the rest of a cut cluster).
+    count: usize,
+    /// Whether `sel` holds every eigenvalue below σ, `count` modes and a guard.
+    complete: bool,
+}
+
+fn select(
+    theta: &[f64],
+    rho: &[f64],
+    sigma: f64,
+    tol: f64,
+    rigid_thr: f64,
+    nu_sigma: usize,
+    params: &EigenParams,
+) -> Selection {
+    let j = theta.len();
+    let mut order: Vec<usize> = (0..j).collect();
+    order.sort_by(|&a, &c| theta[c].abs().total_cmp(&theta[a].abs()));
+    let lam = |i: usize| sigma + 1.0 / theta[i];
+    let conv = |i: usize| rho[i] <= tol * theta[i].abs();
+    let lead: Vec<usize> = order.iter().copied().take_while(|&i| conv(i)).collect();
+    let n_neg = lead.iter().filter(|&&i| theta[i] < 0.0).count();
+    let mut sel: Vec<usize> = lead.clone();
+    sel.sort_by(|&a, &c| lam(a).total_cmp(&lam(c)));
+    let n_rigid_c = sel.iter().filter(|&&i| lam(i).abs() <= rigid_thr).count();
+    let mut count = n_rigid_c + params.n_modes;
+    let mut complete = n_neg >= nu_sigma && count < sel.len();
+    if complete {
+        while count < sel.len() {
+            let top = lam(sel[count - 1]);
+            if (lam(sel[count]) - top).abs() <= params.cluster_tolerance * top.abs().max(rigid_thr)
+            {
+                count += 1;
+            } else {
+                break;
+            }
+        }
+        complete = count < sel.len();
+    }
+    Selection {
+        order,
+        lead,
+        sel,
+        n_rigid_c,
+        count,
+        complete,
+    }
 }

@@ -16,10 +16,16 @@
 //! retained shapes are `ψ = T Q` with `QᵀM̂Q = I`, `QᵀK̂Q = diag(ω²)`. The interface rows of
 //! `T` are `[I 0]`, so the interface DOFs of every shape are the first `nb` rows of `Q`: the
 //! interface motion is recovered exactly.
+//!
+//! **Work sharing.** One numeric `LLᵀ` of `K_ii` (σ = 0) gives the constraint modes and is the
+//! Lanczos' iteration factor ([`solve_sparse_with_factor_and`]); the Sturm check's
+//! factorisation (sequential) runs concurrently with the projection and the full-DOF shapes
+//! ([`craig_bampton_with`]); in [`reduce`] the elements' stress operators and the mass
+//! properties, which need no modes, are built concurrently with the whole eigen-solution.
 
 use std::time::Instant;
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, MatRef, Side};
 
 use super::body::{
@@ -27,13 +33,12 @@ use super::body::{
 };
 use super::damping::damping_ratios;
 use super::spider::InterfaceSystem;
-use super::stress_modes::stress_modes;
+use super::stress_modes::StressOperators;
 use super::{ModeSelection, ReduceError, ReduceOptions};
-use crate::assembly::{Assembler, Operator};
 use crate::constraint::DOF_NAMES;
 use crate::eigen::{
     EigenError, EigenInfo, EigenParams, FactorKind, ShiftedSymbolic, rigid_body_influence,
-    solve_sparse_with_symbolic, sym_lower_matmat,
+    solve_sparse_with_factor_and, solve_sparse_with_symbolic, sym_lower_matmat,
 };
 use crate::element::MassKind;
 use crate::model::ShellModel;
@@ -61,6 +66,27 @@ pub struct CraigBampton {
     pub n_rigid: usize,
     /// Fixed-interface eigen-solver diagnostics.
     pub eigen_info: EigenInfo,
+    /// Wall time of the phases.
+    pub timing: CraigBamptonTiming,
+}
+
+/// Wall time (s) of the phases of [`craig_bampton`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CraigBamptonTiming {
+    /// Splitting `K`, `M` into the interior blocks and `K_ib`.
+    pub split_s: f64,
+    /// Symbolic analysis (ordering, symbolic Cholesky) of `K_ii`.
+    pub symbolic_s: f64,
+    /// The numeric `LLᵀ` of `K_ii` (shared by the constraint modes and the Lanczos).
+    pub factor_s: f64,
+    /// The constraint-mode solve with `nb` right-hand sides.
+    pub constraint_solve_s: f64,
+    /// Fixed-interface modes: Lanczos, refinement and Sturm check (its factorisation included;
+    /// the projection and the caller's post-processing run concurrently with the check and are
+    /// included too).
+    pub fixed_modes_s: f64,
+    /// `T`, `K̂ = TᵀKT`, `M̂ = TᵀMT` and the orthonormalisation.
+    pub projection_s: f64,
 }
 
 /// Diagnostics and timing of a reduction.
@@ -77,14 +103,27 @@ pub struct ReduceInfo {
     /// Assembly and spider elimination (s).
     pub system_s: f64,
     /// Craig–Bampton: constraint modes, fixed-interface modes, projection and
-    /// orthonormalisation (s).
+    /// orthonormalisation (s); the full-DOF shapes (overlapping the Sturm check) and the
+    /// elements' stress operators and mass properties (concurrent with the eigen-solver) run
+    /// inside this wall time.
     pub craig_bampton_s: f64,
     /// Of which the fixed-interface Lanczos iterations (s).
     pub eigen_s: f64,
-    /// Shapes, stress modes and mass properties (s).
+    /// After the Craig–Bampton step: stress operators applied to the shapes, the body (s).
     pub recovery_s: f64,
     /// Everything (s).
     pub total_s: f64,
+    /// The phases of the Craig–Bampton step.
+    pub craig_bampton: CraigBamptonTiming,
+    /// Full-DOF shapes `T Q` expanded through the spiders (s; overlaps the Sturm check).
+    pub shapes_s: f64,
+    /// Stress modes: the elements' stress operators (concurrent with the eigen-solver) and
+    /// their application to the shapes (s).
+    pub stress_s: f64,
+    /// Mass properties (s; concurrent with the eigen-solver).
+    pub mass_properties_s: f64,
+    /// The fixed-interface eigen-solver's diagnostics (factorisations, solves, nnz(L), ...).
+    pub eigen: EigenInfo,
 }
 
 fn dense_sym_product(a: &SparseColMat<usize, f64>, t: MatRef<'_, f64>, par: faer::Par) -> Mat<f64> {
@@ -107,6 +146,29 @@ pub fn craig_bampton(
     modes: ModeSelection,
     params: &EigenParams,
 ) -> Result<CraigBampton, ReduceError> {
+    craig_bampton_with(sys, model, modes, params, |_| Ok(())).map(|(cb, ())| cb)
+}
+
+/// [`craig_bampton`], and `after` on the result, run concurrently with the Sturm check of the
+/// fixed-interface modes (the check's factorisation is sequential; on two cores the
+/// projection, orthonormalisation and `after` overlap it). `after`'s result is returned only
+/// once the check has passed.
+///
+/// # Errors
+/// Those of [`craig_bampton`] and of `after`.
+pub fn craig_bampton_with<R, F>(
+    sys: &InterfaceSystem,
+    model: &ShellModel,
+    modes: ModeSelection,
+    params: &EigenParams,
+    after: F,
+) -> Result<(CraigBampton, R), ReduceError>
+where
+    R: Send,
+    F: Fn(&CraigBampton) -> Result<R, ReduceError> + Sync,
+{
+    let tt = Instant::now();
+    let mut timing = CraigBamptonTiming::default();
     let n = sys.n;
     let b = sys.boundary();
     let nb = b.len();
@@ -129,37 +191,54 @@ pub fn craig_bampton(
         ));
     }
     // K_ii, M_ii (lower) and K_ib (dense).
+    // The interior numbering is increasing, so the interior rows of each interior column keep
+    // their sorted order: the blocks are cut out in place, without a triplet sort.
     let split = |a: &SparseColMat<usize, f64>, kib: Option<&mut Mat<f64>>| {
         let s = a.symbolic();
-        let mut trip = Vec::new();
         let mut kib = kib;
+        let mut col_ptr = Vec::with_capacity(ni + 1);
+        col_ptr.push(0usize);
+        let mut row_idx = Vec::with_capacity(a.compute_nnz());
+        let mut vals = Vec::with_capacity(a.compute_nnz());
         for c in 0..n {
+            let ic = pos_i[c];
             for p in s.col_range(c) {
                 let r = s.row_idx()[p];
                 let v = a.val()[p];
-                match (pos_i[r], pos_i[c]) {
-                    (ir, ic) if ir != usize::MAX && ic != usize::MAX => {
-                        trip.push(Triplet::new(ir, ic, v))
+                let ir = pos_i[r];
+                match (ir != usize::MAX, ic != usize::MAX) {
+                    (true, true) => {
+                        row_idx.push(ir);
+                        vals.push(v);
                     }
-                    (ir, usize::MAX) if ir != usize::MAX => {
+                    (true, false) => {
                         if let Some(m) = kib.as_deref_mut() {
                             m[(ir, pos_b[c])] += v;
                         }
                     }
-                    (usize::MAX, ic) if ic != usize::MAX => {
+                    (false, true) => {
                         if let Some(m) = kib.as_deref_mut() {
                             m[(ic, pos_b[r])] += v;
                         }
                     }
-                    _ => {}
+                    (false, false) => {}
                 }
             }
+            if ic != usize::MAX {
+                col_ptr.push(row_idx.len());
+            }
         }
-        SparseColMat::try_new_from_triplets(ni, ni, &trip).expect("interior indices in range")
+        let sym = SymbolicSparseColMat::new_checked(ni, ni, col_ptr, None, row_idx);
+        SparseColMat::new(sym, vals)
     };
-    let mut kib = Mat::<f64>::zeros(ni, nb);
-    let kii = split(&sys.k, Some(&mut kib));
-    let mii = split(&sys.m, None);
+    let ((kii, kib), mii) = rayon::join(
+        || {
+            let mut kib = Mat::<f64>::zeros(ni, nb);
+            let kii = split(&sys.k, Some(&mut kib));
+            (kii, kib)
+        },
+        || split(&sys.m, None),
+    );
 
     let singular = |e: EigenError| match e {
         EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. } => {
@@ -168,22 +247,29 @@ pub fn craig_bampton(
         }
         e => ReduceError::Eigen(e),
     };
+    timing.split_s = tt.elapsed().as_secs_f64();
+    let tt = Instant::now();
     let sym = ShiftedSymbolic::new(kii.as_ref(), mii.as_ref(), &params.ordering)?;
-    // Constraint modes Ψ = −K_ii⁻¹ K_ib: one factorisation, nb right-hand sides.
+    timing.symbolic_s = tt.elapsed().as_secs_f64();
+    // Constraint modes Ψ = −K_ii⁻¹ K_ib: one factorisation, nb right-hand sides. The same
+    // LLᵀ of K_ii (σ = 0) is the fixed-interface Lanczos' iteration factor.
+    let tt = Instant::now();
     let mut psi = Mat::from_fn(ni, nb, |i, j| -kib[(i, j)]);
-    {
-        let f = sym
-            .factor(
-                kii.as_ref(),
-                mii.as_ref(),
-                0.0,
-                FactorKind::Llt,
-                params.pivot_tolerance,
-                params.par,
-            )
-            .map_err(singular)?;
-        f.solve_in_place(psi.as_mut(), params.par);
-    }
+    let f0 = sym
+        .factor(
+            kii.as_ref(),
+            mii.as_ref(),
+            0.0,
+            FactorKind::Llt,
+            params.pivot_tolerance,
+            params.par,
+        )
+        .map_err(singular)?;
+    timing.factor_s = tt.elapsed().as_secs_f64();
+    let tt = Instant::now();
+    f0.solve_in_place(psi.as_mut(), params.par);
+    timing.constraint_solve_s = tt.elapsed().as_secs_f64();
+    let tt = Instant::now();
     // Fixed-interface modes.
     let n_wanted = match modes {
         ModeSelection::Count(c) => c,
@@ -207,46 +293,84 @@ pub fn craig_bampton(
             f.inertia().negative
         }
     };
-    let (phi, lambda, eigen_info) = if n_wanted == 0 {
-        (Mat::zeros(ni, 0), Vec::new(), EigenInfo::default())
+    // T = [I 0; Ψ Φ], K̂ = TᵀKT, M̂ = TᵀMT, orthonormalisation, then the caller's `after`.
+    let project = |phi: MatRef<'_, f64>,
+                   lambda: &[f64],
+                   eigen_info: &EigenInfo|
+     -> Result<(CraigBampton, R), ReduceError> {
+        let tp = Instant::now();
+        let nm = phi.ncols();
+        let nn = nb + nm;
+        let mut t = Mat::<f64>::zeros(n, nn);
+        for (k, &d) in b.iter().enumerate() {
+            t[(d, k)] = 1.0;
+        }
+        for (i, &d) in interior.iter().enumerate() {
+            for k in 0..nb {
+                t[(d, k)] = psi[(i, k)];
+            }
+            for j in 0..nm {
+                t[(d, nb + j)] = phi[(i, j)];
+            }
+        }
+        let (k_hat, m_hat) = rayon::join(
+            || dense_sym_product(&sys.k, t.as_ref(), params.par),
+            || dense_sym_product(&sys.m, t.as_ref(), params.par),
+        );
+        let (q, eigenvalues, n_rigid) = orthonormalise(&k_hat, &m_hat, params.rigid_tolerance)?;
+        let cb = CraigBampton {
+            n_boundary: nb,
+            n_modes: nm,
+            fixed_interface_eigenvalues: lambda.to_vec(),
+            t,
+            k_hat,
+            m_hat,
+            q,
+            eigenvalues,
+            n_rigid,
+            eigen_info: eigen_info.clone(),
+            timing: CraigBamptonTiming {
+                projection_s: tp.elapsed().as_secs_f64(),
+                ..Default::default()
+            },
+        };
+        let r = after(&cb)?;
+        Ok((cb, r))
+    };
+    let (mut cb, r) = if n_wanted == 0 {
+        drop(f0);
+        project(Mat::zeros(ni, 0).as_ref(), &[], &EigenInfo::default())?
     } else {
         let mut p = params.clone();
         p.n_modes = n_wanted;
+        // A basis of 5·nev columns (the eigen-solver's default is 4·nev + b): the 20 modes of
+        // the cabinets then converge without a thick restart (whose V·Y products cost more
+        // than the extra columns), and the completion check stops the basis early otherwise.
+        p.max_basis = p.max_basis.or(Some(5 * (n_wanted + 7) + p.block_size));
         // K_ii is positive definite (factored above), so shift at zero unless told otherwise
-        p.shift = p.shift.or(Some(0.0));
-        let sol =
-            solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p).map_err(singular)?;
-        (sol.vectors, sol.eigenvalues, sol.info)
+        match p.shift {
+            None | Some(0.0) => {
+                let (sol, res) =
+                    solve_sparse_with_factor_and(&sym, f0, kii.as_ref(), mii.as_ref(), &p, |sol| {
+                        project(sol.vectors.as_ref(), &sol.eigenvalues, &sol.info)
+                    })
+                    .map_err(singular)?;
+                let (mut cb, r) = res?;
+                cb.eigen_info = sol.info;
+                (cb, r)
+            }
+            Some(_) => {
+                drop(f0);
+                let sol = solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p)
+                    .map_err(singular)?;
+                project(sol.vectors.as_ref(), &sol.eigenvalues, &sol.info)?
+            }
+        }
     };
-    let nm = phi.ncols();
-    let nn = nb + nm;
-    let mut t = Mat::<f64>::zeros(n, nn);
-    for (k, &d) in b.iter().enumerate() {
-        t[(d, k)] = 1.0;
-    }
-    for (i, &d) in interior.iter().enumerate() {
-        for k in 0..nb {
-            t[(d, k)] = psi[(i, k)];
-        }
-        for j in 0..nm {
-            t[(d, nb + j)] = phi[(i, j)];
-        }
-    }
-    let k_hat = dense_sym_product(&sys.k, t.as_ref(), params.par);
-    let m_hat = dense_sym_product(&sys.m, t.as_ref(), params.par);
-    let (q, eigenvalues, n_rigid) = orthonormalise(&k_hat, &m_hat, params.rigid_tolerance)?;
-    Ok(CraigBampton {
-        n_boundary: nb,
-        n_modes: nm,
-        fixed_interface_eigenvalues: lambda,
-        t,
-        k_hat,
-        m_hat,
-        q,
-        eigenvalues,
-        n_rigid,
-        eigen_info,
-    })
+    timing.fixed_modes_s = tt.elapsed().as_secs_f64();
+    timing.projection_s = cb.timing.projection_s;
+    cb.timing = timing;
+    Ok((cb, r))
 }
 
 /// Dense `K̂ q = ω² M̂ q` by the spectral transformation (see the module docs), then one
@@ -336,29 +460,59 @@ fn row_major(a: MatRef<'_, f64>) -> Vec<f64> {
 
 /// Mass properties of the model plus the interface point masses: `Rᵀ M R` with the rigid-body
 /// influence `R` about the origin, from the consistent (or lumped) mass without supports.
+///
+/// `Rᵀ M R = Σ_e R_eᵀ M_e R_e + Σ_p R_pᵀ M_p R_p` element by element (the assembly is a sum of
+/// the same element matrices), so no global matrix is assembled: a parallel sum over the
+/// elements.
 fn mass_properties(
     model: &ShellModel,
     sys: &InterfaceSystem,
     opts: &ReduceOptions,
     mass: MassKind,
 ) -> Result<MassProperties, ReduceError> {
-    let nn = model.mesh.nodes.len();
-    let asm = Assembler::new(model, &vec![false; 6 * nn])?;
-    let m = asm.assemble(model, Operator::Mass(mass));
-    let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let r_full = rigid_body_influence(&coords, [0.0; 3]);
-    let dm = &asm.dofs;
-    let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
-    let mut rmr = dense_sym_product(&m, r.as_ref(), faer::Par::Seq);
+    use crate::model::ShellElement;
+    use rayon::prelude::*;
+    let node_r = |n: u32| {
+        let p = model.mesh.nodes[n as usize];
+        rigid_body_influence(&[[p.x, p.y, p.z]], [0.0; 3])
+    };
+    // R_eᵀ M_e R_e for an element matrix over `nodes` (6 DOFs each).
+    fn rmr_of<const D: usize>(
+        me: &nalgebra::SMatrix<f64, D, D>,
+        r: &[Mat<f64>],
+    ) -> nalgebra::SMatrix<f64, 6, 6> {
+        let re = nalgebra::SMatrix::<f64, D, 6>::from_fn(|i, j| r[i / 6][(i % 6, j)]);
+        re.transpose() * me * re
+    }
+    let ne = model.elements.len();
+    let shells = (0..ne)
+        .into_par_iter()
+        .fold(nalgebra::SMatrix::<f64, 6, 6>::zeros, |acc, k| {
+            let r: Vec<Mat<f64>> = model.element_nodes(k).iter().map(|&n| node_r(n)).collect();
+            acc + match &model.elements[k] {
+                ShellElement::Quad(q) => rmr_of(&q.mass(mass), &r),
+                ShellElement::Triangle(t) => rmr_of(&t.mass(mass), &r),
+            }
+        })
+        .reduce(nalgebra::SMatrix::<f64, 6, 6>::zeros, |a, b| a + b);
+    let mut rmr = Mat::from_fn(6, 6, |i, j| shells[(i, j)]);
+    let mut add_point = |rp: Mat<f64>, mm: nalgebra::SMatrix<f64, 6, 6>| {
+        let mp = Mat::from_fn(6, 6, |i, j| mm[(i, j)]);
+        rmr += rp.transpose() * &mp * &rp;
+    };
+    for (n, pm) in &model.point_masses {
+        add_point(node_r(*n), pm.mass_matrix());
+    }
     for (p, ip) in sys.points.iter().zip(&opts.interface) {
         if let Some(pm) = ip.mass {
             let x = p.position;
-            let rp = rigid_body_influence(&[[x.x, x.y, x.z]], [0.0; 3]);
-            let mm = pm.mass_matrix();
-            let mp = Mat::from_fn(6, 6, |i, j| mm[(i, j)]);
-            rmr += rp.transpose() * &mp * &rp;
+            add_point(
+                rigid_body_influence(&[[x.x, x.y, x.z]], [0.0; 3]),
+                pm.mass_matrix(),
+            );
         }
     }
+    let rmr = Mat::from_fn(6, 6, |i, j| 0.5 * (rmr[(i, j)] + rmr[(j, i)]));
     let mt = rmr[(0, 0)];
     // translation–rotation block: (e_x × c) = (0, −c_z, c_y) etc., times m
     let c = [rmr[(1, 5)] / mt, rmr[(2, 3)] / mt, rmr[(0, 4)] / mt];
@@ -377,6 +531,15 @@ fn mass_properties(
     })
 }
 
+/// What [`reduce`] recovers from the Craig–Bampton result while the Sturm check runs.
+struct Recovery {
+    /// Translations of every shape (f32) for the body file.
+    shapes: Vec<f32>,
+    /// Full-DOF shapes, column-major.
+    full: Vec<f64>,
+    shapes_s: f64,
+}
+
 /// Reduce `model` to a flexible body: interface system, Craig–Bampton, orthonormalisation,
 /// damping, shapes, stress modes and mass properties.
 ///
@@ -392,8 +555,62 @@ pub fn reduce(
     let sys = InterfaceSystem::new(model, &opts.interface, &opts.ground, opts.mass)?;
     let system_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let cb = craig_bampton(&sys, model, opts.modes, &opts.eigen)?;
+    // The shapes overlap the Sturm check's factorisation; the elements' stress operators and
+    // the mass properties, which need no modes, are built while the (sequential) eigen-solver
+    // runs.
+    let recover = |cb: &CraigBampton| -> Result<Recovery, ReduceError> {
+        let t2 = Instant::now();
+        let nn = cb.q.nrows();
+        let psi = &cb.t * &cb.q;
+        let n_nodes = model.mesh.nodes.len();
+        // full-DOF shapes (column-major, one column per shape), their f32 translations
+        let nf = 6 * n_nodes;
+        let mut full = vec![0.0f64; nf * nn];
+        let mut shapes = vec![0.0f32; nn * n_nodes * 3];
+        {
+            use rayon::prelude::*;
+            full.par_chunks_mut(nf)
+                .zip(shapes.par_chunks_mut(3 * n_nodes))
+                .enumerate()
+                .for_each(|(j, (u, sh))| {
+                    let col = psi.col(j).try_as_col_major().expect("contiguous column");
+                    sys.expand_into(col.as_slice(), u);
+                    for (node, s3) in sh.chunks_exact_mut(3).enumerate() {
+                        for (k, s) in s3.iter_mut().enumerate() {
+                            *s = u[6 * node + k] as f32;
+                        }
+                    }
+                });
+        }
+        Ok(Recovery {
+            shapes,
+            full,
+            shapes_s: t2.elapsed().as_secs_f64(),
+        })
+    };
+    let (cb_res, (ops, mass_part)) = rayon::join(
+        || craig_bampton_with(&sys, model, opts.modes, &opts.eigen, recover),
+        || {
+            let t = Instant::now();
+            let ops = opts.stress_modes.then(|| StressOperators::new(model));
+            let ops_s = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let mp = mass_properties(model, &sys, opts, opts.mass);
+            ((ops, ops_s), (mp, t.elapsed().as_secs_f64()))
+        },
+    );
+    let (cb, rec) = cb_res?;
     let cb_s = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let (ops, ops_s) = ops;
+    let (mass_properties, mass_properties_s) = (mass_part.0?, mass_part.1);
+    let nn = cb.q.nrows();
+    let full = MatRef::from_column_major_slice(&rec.full, 6 * model.mesh.nodes.len(), nn);
+    let stress = ops.map(|o| o.apply(model, full));
+    let stress_s = ops_s + t2.elapsed().as_secs_f64();
+    let Recovery {
+        shapes, shapes_s, ..
+    } = rec;
     let t2 = Instant::now();
     let nn = cb.q.nrows();
     let freqs: Vec<f64> = cb
@@ -410,28 +627,10 @@ pub fn reduce(
             rigid_body: j < cb.n_rigid,
         })
         .collect();
-    let psi = &cb.t * &cb.q;
-    let n_nodes = model.mesh.nodes.len();
-    let mut full = Mat::<f64>::zeros(6 * n_nodes, nn);
-    let mut shapes = vec![0.0f32; nn * n_nodes * 3];
-    for j in 0..nn {
-        let col: Vec<f64> = psi.col(j).iter().copied().collect();
-        let u = sys.expand(&col);
-        for (f, &v) in u.iter().enumerate() {
-            full[(f, j)] = v;
-            if f % 6 < 3 {
-                shapes[(j * n_nodes + f / 6) * 3 + f % 6] = v as f32;
-            }
-        }
-    }
     let nb = cb.n_boundary;
     let interface_rows = row_major(cb.q.as_ref().subrows(0, nb));
     let modal_mass = row_major((cb.q.transpose() * &cb.m_hat * &cb.q).as_ref());
     let modal_stiffness = row_major((cb.q.transpose() * &cb.k_hat * &cb.q).as_ref());
-    let stress = opts
-        .stress_modes
-        .then(|| stress_modes(model, full.as_ref()));
-    let mass_properties = mass_properties(model, &sys, opts, opts.mass)?;
     let interface = sys
         .points
         .iter()
@@ -503,6 +702,11 @@ pub fn reduce(
         eigen_s: cb.eigen_info.iteration_time.as_secs_f64(),
         recovery_s: t2.elapsed().as_secs_f64(),
         total_s: t0.elapsed().as_secs_f64(),
+        craig_bampton: cb.timing,
+        shapes_s,
+        stress_s,
+        mass_properties_s,
+        eigen: cb.eigen_info.clone(),
     };
     Ok((body, info))
 }

@@ -27,7 +27,7 @@ pub use craig_bampton::{CraigBampton, ReduceInfo, craig_bampton, reduce};
 pub use damping::{Damping, adams_default_ratio, damping_ratios};
 pub use spider::{InterfaceSystem, ResolvedPoint};
 pub use statics::interface_static_response;
-pub use stress_modes::stress_modes;
+pub use stress_modes::{StressOperators, stress_modes};
 
 use crate::constraint::Fix;
 use crate::eigen::{EigenError, EigenParams};
