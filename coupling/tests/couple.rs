@@ -444,7 +444,13 @@ fn top_hot_spot_does_not_move_with_the_spider_radius() {
         )
         .unwrap();
         let (_, _, mesh) = run::cabinet_mesh(&m, &c).unwrap();
-        let hs = hot_spots(&c.body, &mesh, t.modal.as_ref().unwrap(), 5, &HotSpotOptions::default());
+        let hs = hot_spots(
+            &c.body,
+            &mesh,
+            t.modal.as_ref().unwrap(),
+            5,
+            &HotSpotOptions::default(),
+        );
         let top = hs.spots[0].clone();
         assert!(top.at_interface.is_none(), "radius {r}: {top:?}");
         tops.push(top);

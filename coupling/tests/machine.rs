@@ -155,8 +155,9 @@ mod example {
         assert_eq!(i.len(), 5);
         assert_eq!(
             i[0].location,
-            Some(InterfaceLocation::Node {
-                group: "spring_top_left".into()
+            Some(InterfaceLocation::Spider {
+                position: [0.0, 0.81, -0.2975],
+                radius: 0.025
             })
         );
         let pm = i[0].mass.as_ref().expect("Mass21");
@@ -241,11 +242,11 @@ mod spans {
         );
         assert_eq!(
             at("cabinet.interface[4].position"),
-            line_of(EXAMPLE, "position = ", 0)
+            line_of(EXAMPLE, "position = ", 4)
         );
         assert_eq!(
-            at("cabinet.interface[1].group"),
-            line_of(EXAMPLE, "group = ", 1)
+            at("cabinet.interface[1].radius"),
+            line_of(EXAMPLE, "radius = ", 1)
         );
         assert_eq!(at("tub.markers.front"), line_of(EXAMPLE, "front = [", 0));
         assert_eq!(at("spring[1]"), line_of(EXAMPLE, "[[spring]]", 1));
@@ -562,17 +563,24 @@ mod refused {
     #[test]
     fn interface_points_need_exactly_one_location() {
         let (t, l) = insert_after(
-            "group = \"spring_top_right\"",
+            "position = [0.0, 0.81, 0.2975]",
             0,
-            "position = [0, 0.81, 0.3]",
+            "group = \"spring_top_right\"",
         );
         refused(
             &t,
             l,
-            "cabinet.interface[1].position",
+            "cabinet.interface[1].group",
             &["both group and position"],
         );
-        let (t, _) = edit("group = \"spring_top_right\"", 0, "");
+        let (t, _) = edit("position = [0.0, 0.81, 0.2975]", 0, "");
+        let at = line_of(&t, "radius = ", 1);
+        let t: String = t
+            .lines()
+            .enumerate()
+            .filter(|(i, _)| i + 1 != at)
+            .map(|(_, l)| format!("{l}\n"))
+            .collect();
         let header = line_of(&t, "[[cabinet.interface]]", 1);
         refused(
             &t,
@@ -580,10 +588,14 @@ mod refused {
             "cabinet.interface[1]",
             &["needs group", "position"],
         );
-        let (t, l) = insert_after("group = \"spring_top_right\"", 0, "radius = 0.05");
+        let (t, l) = edit(
+            "position = [0.0, 0.81, 0.2975]",
+            0,
+            "group = \"spring_top_right\"",
+        );
         refused(
             &t,
-            l,
+            l + 1,
             "cabinet.interface[1].radius",
             &["only used with position"],
         );

@@ -210,7 +210,13 @@ fn small_machine_runs_end_to_end() {
         svg.contains("c = 0.25 N/(mm/s)") && svg.contains("Frequency") || svg.contains("frequency")
     );
     // both VTK files read back in vtkio, with their fields
-    for (f, fields) in [("cabinet_modes.vtu", None), ("hot_spots.vtu", Some(3))] {
+    for (f, fields) in [
+        ("cabinet_modes.vtu", None),
+        (
+            "hot_spots.vtu",
+            Some(["peak_von_mises_pa", "time_of_peak_s", "hot_spot_rank"]),
+        ),
+    ] {
         let vtk = vtkio::Vtk::import(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
             panic!("{f}: an unstructured grid")
@@ -218,9 +224,20 @@ fn small_machine_runs_end_to_end() {
         let vtkio::model::Piece::Inline(p) = &pieces[0] else {
             panic!("{f}: inline piece")
         };
-        assert!(p.num_points() > 1000 && p.num_cells() > 1000, "{f}");
-        if let Some(n) = fields {
-            assert_eq!(p.data.cell.len(), n, "{f}");
+        assert!(p.num_points() > 1000 && p.cells.num_cells() > 1000, "{f}");
+        if let Some(names) = fields {
+            let have: Vec<String> = p
+                .data
+                .cell
+                .iter()
+                .map(|a| match a {
+                    vtkio::model::Attribute::DataArray(d) => d.name.clone(),
+                    vtkio::model::Attribute::Field { name, .. } => name.clone(),
+                })
+                .collect();
+            for n in names {
+                assert!(have.iter().any(|h| h == n), "{f}: {n} not in {have:?}");
+            }
         } else {
             assert!(!p.data.point.is_empty(), "{f}");
         }
