@@ -459,3 +459,36 @@ fn top_hot_spot_does_not_move_with_the_spider_radius() {
     let rel = tops[1].von_mises_pa / tops[0].von_mises_pa - 1.0;
     assert!(rel.abs() < 0.1, "{rel}: {tops:?}");
 }
+
+/// The reference study's trends (Tables 3 and 4) that our default machine shares, from a
+/// one-at-a-time design study over the full spin-up: OB3 rises with the spring stiffness;
+/// with damping OB2 and OB3 fall and OB4 rises. (Where our machine differs, the README and
+/// `summary.json` say why.)
+#[test]
+fn design_study_trends_shared_with_the_reference() {
+    use coupling::analysis::studies;
+    let (m, c) = default_machine();
+    let dvs = m.analyses.design_variables.clone();
+    let vars = studies::variables(&dvs);
+    let t = m.analyses.transient.clone().unwrap();
+    let f = |x: &[f64]| studies::objectives(m, CabinetModel::Flexible(c), &t, &dvs, x);
+    let s = studies::design_study(&f, &vars, 5, false, &|_, _| {}).unwrap();
+    let col = |v: usize, k: usize| -> Vec<f64> {
+        s.variables[v]
+            .rows
+            .iter()
+            .map(|r| r.objectives[k])
+            .collect()
+    };
+    let rising = |x: &[f64]| x.windows(2).all(|w| w[1] > w[0]);
+    let falling = |x: &[f64]| x.windows(2).all(|w| w[1] < w[0]);
+    assert_eq!(dvs[0].parameter, DesignParameter::SpringStiffness);
+    assert_eq!(dvs[1].parameter, DesignParameter::DamperDamping);
+    assert!(rising(&col(0, 2)), "OB3 with stiffness {:?}", col(0, 2));
+    assert!(falling(&col(1, 1)), "OB2 with damping {:?}", col(1, 1));
+    assert!(falling(&col(1, 2)), "OB3 with damping {:?}", col(1, 2));
+    assert!(rising(&col(1, 3)), "OB4 with damping {:?}", col(1, 3));
+    // the levels are the reference study's: 3.75 ... 11.25 N/mm, 0.075 ... 0.225 N/(mm/s)
+    let k: Vec<f64> = s.variables[0].rows.iter().map(|r| r.value).collect();
+    assert!((k[0] - 3750.0).abs() < 1e-9 && (k[4] - 11250.0).abs() < 1e-9);
+}
