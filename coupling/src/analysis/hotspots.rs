@@ -410,7 +410,10 @@ pub fn verify(
     let fh = sys.cabinet.expect("a flexible cabinet");
     let eq = super::equilibrium(&sys)?;
     let opts = multibody::GeneralizedAlpha {
-        step: multibody::StepControl::from_frequency(t.max_frequency_hz, t.points_per_period),
+        step: super::transient::integration_step(
+            machine,
+            1.0 / (t.max_frequency_hz * t.points_per_period),
+        ),
         displacement_tol: 1e-9,
         ..Default::default()
     };

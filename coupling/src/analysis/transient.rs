@@ -120,6 +120,27 @@ pub fn grid(t: &TransientAnalysis, profile_end: f64, h: f64) -> (Vec<f64>, usize
     ((0..=n).map(|i| (i as f64 * d).min(end)).collect(), sub)
 }
 
+/// The step control: fixed at `h`, except with friction dampers, whose smoothed Coulomb
+/// law switches within `velocity_scale` and can stall Newton at a fixed step; then the step
+/// is error-controlled (never above `h`, halved on a failed Newton iteration, down to
+/// `h/1024`).
+pub fn integration_step(machine: &Machine, h: f64) -> StepControl {
+    let friction = machine
+        .dampers
+        .iter()
+        .any(|d| matches!(d.law, crate::machine::DamperLaw::Friction { .. }));
+    if friction {
+        StepControl::Adaptive {
+            initial: h,
+            min: h / 1024.0,
+            max: h,
+            tolerance: 1e-6,
+        }
+    } else {
+        StepControl::Fixed(h)
+    }
+}
+
 /// Run the transient of `machine` with the cabinet `cabinet` and the overrides `design`.
 ///
 /// # Errors
@@ -143,7 +164,7 @@ pub fn run(
     };
     let (fine, sub) = grid(t, end, h);
     let opts = GeneralizedAlpha {
-        step,
+        step: integration_step(machine, h),
         displacement_tol: 1e-9,
         ..Default::default()
     };
