@@ -10,5 +10,6 @@ mod element_properties;
 mod element_shells;
 mod modal;
 mod msh;
+mod nested;
 mod plate_benchmarks;
 mod reduce;

@@ -43,9 +43,13 @@ pub enum Ordering {
     /// faer's approximate minimum degree ordering on the DOF graph.
     Amd,
     /// AMD on the graph of supervariables (consecutive indistinguishable DOFs: the nodes of a
-    /// shell model), expanded to DOFs (the default; see [`super::ordering`]).
-    #[default]
+    /// shell model), expanded to DOFs (see [`super::ordering`]).
     SupervariableAmd,
+    /// Nested dissection of the supervariable (node) graph, expanded to DOFs (the default: on
+    /// the 10k and 37k cabinets it gives fewer non-zeros and flops in `L` and a faster
+    /// factorisation than [`Ordering::SupervariableAmd`]; see [`super::nested`]).
+    #[default]
+    NestedDissection,
     /// No reordering (for tests and already-ordered matrices).
     Identity,
     /// A caller-supplied permutation `fwd`: new position `i` holds original DOF `fwd[i]`
@@ -174,6 +178,10 @@ impl ShiftedSymbolic {
             }
             Ordering::SupervariableAmd => {
                 ident = Ordering::Custom(super::ordering::supervariable_amd(pattern.as_ref())?);
+                &ident
+            }
+            Ordering::NestedDissection => {
+                ident = Ordering::Custom(super::nested::nested_dissection(pattern.as_ref())?);
                 &ident
             }
             o => o,

@@ -40,6 +40,7 @@
 mod dense;
 mod factor;
 mod lanczos;
+pub mod nested;
 pub mod ordering;
 mod spmv;
 
@@ -189,7 +190,7 @@ pub struct EigenParams {
     /// Eigenvalues closer than `cluster_tolerance` (relative) are one cluster: a cluster cut by
     /// the requested count is reported whole, so the Sturm check is well defined. Default 1e-6.
     pub cluster_tolerance: f64,
-    /// Fill-reducing ordering. Default [`Ordering::SupervariableAmd`].
+    /// Fill-reducing ordering. Default [`Ordering::NestedDissection`].
     pub ordering: Ordering,
     /// Factorisation used for indefinite shifts and the Sturm check. Default [`FactorKind::Lblt`].
     pub indefinite_factor: FactorKind,
@@ -218,7 +219,7 @@ impl Default for EigenParams {
             rigid_tolerance: 1e-10,
             pivot_tolerance: 1e-13,
             cluster_tolerance: 1e-6,
-            ordering: Ordering::SupervariableAmd,
+            ordering: Ordering::NestedDissection,
             indefinite_factor: FactorKind::Lblt,
             par: Par::Seq,
             require_definite: false,

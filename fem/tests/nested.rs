@@ -1,0 +1,137 @@
+//! Nested-dissection ordering: a permutation keeping node blocks, no worse than the natural order
+//! on a structured grid, and the same modes as supervariable AMD on the 2k cabinet.
+
+use std::path::Path;
+
+use faer::sparse::{SparseColMat, Triplet};
+use fem::eigen::nested::nested_dissection;
+use fem::eigen::{EigenParams, Ordering, ShiftedSymbolic, solve_sparse};
+use fem::element::{MassKind, Material, ShellSection};
+use fem::io::msh::parse_msh;
+use fem::model::ShellModelBuilder;
+
+type Sp = SparseColMat<usize, f64>;
+
+fn cabinet_2k() -> fem::modal::System {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
+    let bytes = std::fs::read(&path).unwrap();
+    let (mesh, _) = parse_msh(&bytes, "cabinet_2k.msh").unwrap();
+    let model =
+        ShellModelBuilder::new(mesh, ShellSection::new(0.7e-3, Material::steel_reference()))
+            .build()
+            .unwrap();
+    fem::modal::assemble_system(&model, &[], MassKind::Consistent).unwrap()
+}
+
+fn assert_permutation(fwd: &[usize], n: usize) {
+    assert_eq!(fwd.len(), n);
+    let mut seen = vec![false; n];
+    for &f in fwd {
+        assert!(f < n && !seen[f], "entry {f} repeated or out of range");
+        seen[f] = true;
+    }
+}
+
+/// `nx × ny` nodes with `d` DOFs each, 9-point (bilinear quad) coupling, diagonally dominant
+/// lower triangle, and the identity as mass.
+fn grid(nx: usize, ny: usize, d: usize) -> (Sp, Sp) {
+    let id = |x: usize, y: usize| y * nx + x;
+    let n = nx * ny * d;
+    let mut t = Vec::new();
+    for y in 0..ny {
+        for x in 0..nx {
+            let a = id(x, y);
+            for (dx, dy) in [(0i64, 0i64), (1, 0), (0, 1), (1, 1), (-1, 1)] {
+                let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+                if xx < 0 || xx >= nx as i64 || yy >= ny as i64 {
+                    continue;
+                }
+                let b = id(xx as usize, yy as usize);
+                for p in 0..d {
+                    for q in 0..d {
+                        let (r, c) = (b * d + p, a * d + q);
+                        if r > c {
+                            t.push(Triplet::new(r, c, -0.01));
+                        } else if r == c {
+                            t.push(Triplet::new(r, c, 100.0));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let k = Sp::try_new_from_triplets(n, n, &t).unwrap();
+    let mt: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
+    (k, Sp::try_new_from_triplets(n, n, &mt).unwrap())
+}
+
+#[test]
+fn nested_dissection_is_a_permutation_of_the_cabinet_dofs() {
+    let sys = cabinet_2k();
+    let n = sys.k.nrows();
+    let fwd = nested_dissection(sys.k.symbolic()).unwrap();
+    assert_permutation(&fwd, n);
+    // 6 DOFs per node, kept together and in order
+    for blk in fwd.chunks(6) {
+        assert_eq!(blk[0] % 6, 0);
+        assert!(blk.windows(2).all(|w| w[1] == w[0] + 1));
+    }
+    let sym =
+        ShiftedSymbolic::new(sys.k.as_ref(), sys.m.as_ref(), &Ordering::NestedDissection).unwrap();
+    assert_permutation(sym.perm(), n);
+}
+
+#[test]
+fn grid_fill_no_worse_than_natural_order() {
+    for (nx, ny, d) in [(40, 40, 1), (30, 20, 6), (12, 12, 6)] {
+        let (k, m) = grid(nx, ny, d);
+        let nat = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Identity).unwrap();
+        let nd = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::NestedDissection).unwrap();
+        assert_permutation(nd.perm(), k.nrows());
+        assert!(
+            nd.nnz_l() <= nat.nnz_l(),
+            "{nx}×{ny}×{d}: nnz(L) nested {} > natural {}",
+            nd.nnz_l(),
+            nat.nnz_l()
+        );
+        assert!(nd.flops() <= nat.flops());
+        // the nested order factorises the (positive definite) matrix
+        let f = nd
+            .factor(
+                k.as_ref(),
+                m.as_ref(),
+                0.0,
+                fem::eigen::FactorKind::Llt,
+                1e-13,
+                faer::Par::Seq,
+            )
+            .unwrap();
+        assert_eq!(f.inertia().negative, 0);
+    }
+}
+
+#[test]
+fn cabinet_modes_equal_those_with_supervariable_amd() {
+    let sys = cabinet_2k();
+    let w = 2.0 * std::f64::consts::PI * fem::modal::FREE_FREE_SHIFT_HZ;
+    let solve = |ordering: Ordering| {
+        let p = EigenParams {
+            n_modes: 8,
+            shift: Some(-w * w),
+            ordering,
+            ..Default::default()
+        };
+        solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &p).unwrap()
+    };
+    let a = solve(Ordering::SupervariableAmd);
+    let b = solve(Ordering::NestedDissection);
+    assert_eq!(a.n_rigid, 6);
+    assert_eq!(a.n_rigid, b.n_rigid);
+    assert_eq!(a.eigenvalues.len(), b.eigenvalues.len());
+    // rigid-body eigenvalues are ~0: compare on the scale of the first elastic one
+    let scale = a.eigenvalues[a.n_rigid];
+    for (i, (x, y)) in a.eigenvalues.iter().zip(&b.eigenvalues).enumerate() {
+        let tol = 1e-10 * x.abs().max(scale);
+        assert!((x - y).abs() <= tol, "mode {i}: AMD {x} vs ND {y}");
+    }
+}
