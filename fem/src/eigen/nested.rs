@@ -32,6 +32,7 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
 use faer::sparse::{SymbolicSparseColMat, SymbolicSparseColMatRef};
+use rayon::prelude::*;
 
 use super::EigenError;
 use super::ordering::consecutive_supervariables;
@@ -351,15 +352,23 @@ fn dissect(g: &Graph) -> Result<Vec<usize>, EigenError> {
         }
         side
     } else {
-        let mut best = level_bisection(g, &level, &order);
-        for k in 1..STARTS {
-            pseudo_peripheral(g, k * (n - 1) / (STARTS - 1).max(1), &mut level, &mut order);
-            if let Some(c) = level_bisection(g, &level, &order)
-                && best.as_ref().is_none_or(|b| c.0 < b.0)
-            {
-                best = Some(c);
-            }
-        }
+        let first = level_bisection(g, &level, &order);
+        let try_start = |k: usize| {
+            let mut lv = vec![usize::MAX; n];
+            let mut od = Vec::with_capacity(n);
+            pseudo_peripheral(g, k * (n - 1) / (STARTS - 1).max(1), &mut lv, &mut od);
+            level_bisection(g, &lv, &od)
+        };
+        let others: Vec<_> = if n >= PAR_NODES {
+            (1..STARTS).into_par_iter().map(try_start).collect()
+        } else {
+            (1..STARTS).map(try_start).collect()
+        };
+        // the first of equally good cuts, as a sequential search would keep
+        let best = std::iter::once(first)
+            .chain(others)
+            .flatten()
+            .min_by(|a, b| a.0.total_cmp(&b.0));
         match best {
             Some((_, s)) => s,
             None => return leaf_amd(g),
