@@ -121,6 +121,8 @@ impl Progress for Quiet {
 pub struct Results {
     /// The cabinet (absent for a rigid-only machine without a body).
     pub cabinet: Option<CabinetBody>,
+    /// The cabinet's mesh (bytes and parsed), when it is found and matches the body.
+    pub mesh: Option<(Vec<u8>, fem::mesh::Mesh)>,
     /// Interface positions (m), machine order.
     pub interface_positions: Vec<Vector3<f64>>,
     /// Coupled system modes.
@@ -288,6 +290,14 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
     } else {
         None
     };
+    let mesh = cab.as_ref().and_then(|c| cabinet_mesh(machine, c));
+    if cab.is_some() && mesh.is_none() {
+        notes.push(
+            "the cabinet's mesh is not found, or is not the one the body was reduced from: no \
+             shapes VTK and no hot spots"
+                .into(),
+        );
+    }
     let positions = match &cab {
         Some(c) => (0..c.interface_index.len())
             .map(|i| c.position(i))
@@ -362,8 +372,8 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
                 separation: 0.05,
                 verify: true,
             });
-            match cabinet_mesh(machine, c) {
-                Some((_, bytes, mesh)) => {
+            match &mesh {
+                Some((bytes, mesh)) => {
                     let history = t.modal.as_ref().expect("recorded");
                     let dt = history.times[1] - history.times[0];
                     let every = t
@@ -373,7 +383,7 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
                     let hs = stage(p, &mut timing, "hot spots", false, || {
                         Ok(hotspots::hot_spots(
                             &c.body,
-                            &mesh,
+                            mesh,
                             history,
                             every,
                             &HotSpotOptions {
@@ -388,16 +398,13 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
                             &mut timing,
                             "hot spots: full-model check",
                             false,
-                            || hotspots::verify(machine, c, mc, &bytes, spot, &tr_opts),
+                            || hotspots::verify(machine, c, mc, bytes, spot, &tr_opts),
                         )?),
                         _ => None,
                     };
                     Some((hs, check))
                 }
-                None => {
-                    notes.push("hot spots: the cabinet mesh is not available".into());
-                    None
-                }
+                None => None,
             }
         }
         _ => None,
@@ -521,6 +528,7 @@ pub fn compute(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result
     });
     Ok(Results {
         cabinet: cab,
+        mesh,
         interface_positions: positions,
         modes,
         frf,
@@ -675,12 +683,9 @@ fn peaks_json(p: &[Peak]) -> Value {
     serde_json::to_value(p).expect("peaks serialise")
 }
 
-/// The cabinet's mesh (path, bytes, parsed), when it can be found and is the one the body
-/// was reduced from.
-pub fn cabinet_mesh(
-    machine: &Machine,
-    c: &CabinetBody,
-) -> Option<(PathBuf, Vec<u8>, fem::mesh::Mesh)> {
+/// The cabinet's mesh (bytes, parsed), when it can be found and is the one the body was
+/// reduced from.
+pub fn cabinet_mesh(machine: &Machine, c: &CabinetBody) -> Option<(Vec<u8>, fem::mesh::Mesh)> {
     let path = match &machine.cabinet.source {
         CabinetSource::Mesh(m) => m.mesh.clone(),
         CabinetSource::Reduced { path } => {
@@ -695,41 +700,10 @@ pub fn cabinet_mesh(
     let bytes = std::fs::read(&path).ok()?;
     c.body.verify_mesh(&bytes).ok()?;
     let (mesh, _) = fem::io::msh::parse_msh(&bytes, &path.display().to_string()).ok()?;
-    Some((path, bytes, mesh))
+    Some((bytes, mesh))
 }
 
-fn write_shapes(
-    out: &mut OutputDir,
-    machine: &Machine,
-    c: &CabinetBody,
-    notes: &mut Vec<String>,
-) -> Result<()> {
-    let mesh_path = match &machine.cabinet.source {
-        crate::machine::CabinetSource::Mesh(m) => m.mesh.clone(),
-        crate::machine::CabinetSource::Reduced { path } => {
-            let f = PathBuf::from(&c.body.mesh.file);
-            if f.is_absolute() || f.exists() {
-                f
-            } else {
-                path.parent().unwrap_or(Path::new(".")).join(f)
-            }
-        }
-    };
-    let Ok(bytes) = std::fs::read(&mesh_path) else {
-        notes.push(format!(
-            "cabinet shapes: mesh {} not found, no VTK written",
-            mesh_path.display()
-        ));
-        return Ok(());
-    };
-    if c.body.verify_mesh(&bytes).is_err() {
-        notes.push(format!(
-            "cabinet shapes: {} is not the mesh the body was reduced from, no VTK written",
-            mesh_path.display()
-        ));
-        return Ok(());
-    }
-    let (mesh, _) = fem::io::msh::parse_msh(&bytes, &mesh_path.display().to_string())?;
+fn write_shapes(out: &mut OutputDir, c: &CabinetBody, mesh: &fem::mesh::Mesh) -> Result<()> {
     let nn = mesh.nodes.len();
     let nm = c.body.n_modes();
     let names: Vec<String> = c
@@ -752,7 +726,7 @@ fn write_shapes(
         .map(|(n, v)| fem::io::vtk::Field::PointVector(n, v))
         .collect();
     let mut buf = Vec::new();
-    fem::io::vtk::write_vtu(&mesh, &fields, &mut buf).map_err(|source| Error::Io {
+    fem::io::vtk::write_vtu(mesh, &fields, &mut buf).map_err(|source| Error::Io {
         path: out.path().join("cabinet_modes.vtu"),
         action: "cannot write",
         source,
@@ -911,21 +885,14 @@ pub fn run(machine: &Machine, opts: &RunOptions, p: &dyn Progress) -> Result<Run
         out.write("objectives.csv", &tab.to_csv())?;
     }
     if wanted(machine, opts, Analysis::Shapes)
-        && let Some(c) = &results.cabinet
+        && let (Some(c), Some((_, mesh))) = (&results.cabinet, &results.mesh)
     {
-        let mut notes = std::mem::take(&mut results.notes);
-        write_shapes(&mut out, machine, c, &mut notes)?;
-        results.notes = notes;
+        write_shapes(&mut out, c, mesh)?;
     }
     if let Some((hs, check)) = &results.hot_spots {
-        let mesh = results
-            .cabinet
-            .as_ref()
-            .and_then(|c| cabinet_mesh(machine, c))
-            .map(|m| m.2);
         crate::report::studies::write_hot_spots(
             &mut out,
-            mesh.as_ref(),
+            results.mesh.as_ref().map(|m| &m.1),
             hs,
             check.as_ref(),
             &mut summary,

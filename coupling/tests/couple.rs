@@ -443,7 +443,7 @@ fn top_hot_spot_does_not_move_with_the_spider_radius() {
             &|_| {},
         )
         .unwrap();
-        let (_, _, mesh) = run::cabinet_mesh(&m, &c).unwrap();
+        let (_, mesh) = run::cabinet_mesh(&m, &c).unwrap();
         let hs = hot_spots(
             &c.body,
             &mesh,

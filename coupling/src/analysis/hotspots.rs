@@ -245,13 +245,13 @@ pub fn hot_spots(
     let first = select(&peak);
     let threshold = first.last().map_or(0.0, |&e| 0.8 * peak[e]);
     let window = 3 * every.max(1);
-    let refined: Vec<(usize, f64, usize, bool)> = (0..ne)
+    let refined: Vec<(usize, f64, usize)> = (0..ne)
         .into_par_iter()
         .filter(|&e| peak[e] >= threshold)
         .map(|e| {
             let lo = peak_i[e].saturating_sub(window);
             let hi = (peak_i[e] + window).min(nt - 1);
-            let mut best = (0.0, peak_i[e], true);
+            let mut best = (0.0, peak_i[e]);
             let mut q = vec![0.0; nm];
             for t in lo..=hi {
                 for (j, qj) in q.iter_mut().enumerate() {
@@ -259,21 +259,18 @@ pub fn hot_spots(
                 }
                 let (a, b) = element_vm(&sm.values, ne, e, &q);
                 if a.max(b) > best.0 {
-                    best = (a.max(b), t, a >= b);
+                    best = (a.max(b), t);
                 }
             }
-            (e, best.0, best.1, best.2)
+            (e, best.0, best.1)
         })
         .collect();
-    let mut top_surface = vec![true; ne];
-    for &(e, v, t, top) in &refined {
+    for &(e, v, t) in &refined {
         if v >= peak[e] {
             peak[e] = v;
             peak_i[e] = t;
-            top_surface[e] = top;
         }
     }
-    // surfaces of the unrefined elements
     let chosen = select(&peak);
     let panel = panels(mesh);
     let near = interface_patches(body, mesh);

@@ -157,11 +157,8 @@ pub fn run(
     let end = machine.drum.profile.last().map_or(0.0, |p| p.0);
     let sys = build(machine, cabinet, profile.clone(), design)?;
     let eq = equilibrium(&sys)?;
-    let step = StepControl::from_frequency(t.max_frequency_hz, t.points_per_period);
-    let h = match step {
-        StepControl::Fixed(h) => h,
-        StepControl::Adaptive { initial, .. } => initial,
-    };
+    // the step resolving `max_frequency` with `points_per_period` steps
+    let h = 1.0 / (t.max_frequency_hz * t.points_per_period);
     let (fine, sub) = grid(t, end, h);
     let opts = GeneralizedAlpha {
         step: integration_step(machine, h),
