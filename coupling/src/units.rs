@@ -14,6 +14,64 @@
 
 use std::fmt;
 
+/// A quantity: a bare number (SI) or a string with a unit (`"7.5 N/mm"`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Quantity {
+    /// A bare number, SI.
+    Number(f64),
+    /// A number with a unit.
+    Text(String),
+}
+
+impl fmt::Display for Quantity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Quantity::Number(v) => write!(f, "{v}"),
+            Quantity::Text(s) => write!(f, "\"{s}\""),
+        }
+    }
+}
+
+struct QuantityVisitor;
+
+impl serde::de::Visitor<'_> for QuantityVisitor {
+    type Value = Quantity;
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a number (SI) or a string with a unit such as \"7.5 N/mm\"")
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Quantity, E> {
+        Ok(Quantity::Number(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Quantity, E> {
+        Ok(Quantity::Number(v as f64))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Quantity, E> {
+        Ok(Quantity::Number(v as f64))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Quantity, E> {
+        Ok(Quantity::Text(v.to_string()))
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Quantity {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(QuantityVisitor)
+    }
+}
+
+impl Quantity {
+    /// The value in SI units: a bare number as it is, a string parsed for `kind`.
+    ///
+    /// # Errors
+    /// [`UnitError`] for a malformed string, an unknown unit or the wrong dimension.
+    pub fn si(&self, kind: Kind) -> Result<f64, UnitError> {
+        match self {
+            Quantity::Number(v) => Ok(*v),
+            Quantity::Text(s) => parse(s, kind),
+        }
+    }
+}
+
 /// Exponents of mass, length, time and angle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Dim {

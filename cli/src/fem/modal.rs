@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::fem::sidecar::Si;
 use anyhow::{Context, bail};
 use clap::Args;
 use coupling::units::{Kind, parse};
@@ -92,13 +93,13 @@ pub fn setup(a: &ModelArgs) -> anyhow::Result<Setup> {
     let mut mat = Material::steel_reference();
     if let Some(m) = side.as_ref().and_then(|s| s.material.as_ref()) {
         if let Some(q) = &m.youngs_modulus {
-            mat.youngs_modulus = q.si(Kind::Pressure, "material.youngs_modulus")?;
+            mat.youngs_modulus = q.si_in(Kind::Pressure, "material.youngs_modulus")?;
         }
         if let Some(q) = &m.poisson_ratio {
-            mat.poisson_ratio = q.si(Kind::Ratio, "material.poisson_ratio")?;
+            mat.poisson_ratio = q.si_in(Kind::Ratio, "material.poisson_ratio")?;
         }
         if let Some(q) = &m.density {
-            mat.density = q.si(Kind::Density, "material.density")?;
+            mat.density = q.si_in(Kind::Density, "material.density")?;
         }
     }
     if let Some(e) = &a.youngs_modulus {
@@ -115,7 +116,7 @@ pub fn setup(a: &ModelArgs) -> anyhow::Result<Setup> {
     let mut group_t: Vec<(String, f64)> = Vec::new();
     if let Some(s) = &side {
         for (g, q) in &s.sections {
-            let t = q.si(Kind::Length, &format!("sections.{g}"))?;
+            let t = q.si_in(Kind::Length, &format!("sections.{g}"))?;
             if g == "default" {
                 default_t = t;
             } else {
@@ -152,9 +153,9 @@ pub fn setup(a: &ModelArgs) -> anyhow::Result<Setup> {
     let mut pms: Vec<(String, f64, f64)> = Vec::new();
     if let Some(s) = &side {
         for p in &s.point_mass {
-            let m = p.mass.si(Kind::Mass, "point_mass.mass")?;
+            let m = p.mass.si_in(Kind::Mass, "point_mass.mass")?;
             let i = match &p.inertia {
-                Some(q) => q.si(Kind::Inertia, "point_mass.inertia")?,
+                Some(q) => q.si_in(Kind::Inertia, "point_mass.inertia")?,
                 None => 0.0,
             };
             pms.push((p.group.clone(), m, i));

@@ -26,48 +26,17 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use serde::Deserialize;
 
-/// A quantity: a bare number (SI) or a string with a unit.
-#[derive(Debug, Clone)]
-pub enum Quantity {
-    /// SI value.
-    Number(f64),
-    /// Value with unit.
-    Text(String),
+use coupling::units::Quantity;
+
+/// A sidecar quantity in SI, the field named in the error.
+pub trait Si {
+    /// The value in SI for `kind`; errors say they are `in {what}`.
+    fn si_in(&self, kind: coupling::units::Kind, what: &str) -> anyhow::Result<f64>;
 }
 
-impl<'de> Deserialize<'de> for Quantity {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl serde::de::Visitor<'_> for V {
-            type Value = Quantity;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("a number (SI) or a string with a unit such as \"0.7 mm\"")
-            }
-            fn visit_f64<E>(self, v: f64) -> Result<Quantity, E> {
-                Ok(Quantity::Number(v))
-            }
-            fn visit_i64<E>(self, v: i64) -> Result<Quantity, E> {
-                Ok(Quantity::Number(v as f64))
-            }
-            fn visit_u64<E>(self, v: u64) -> Result<Quantity, E> {
-                Ok(Quantity::Number(v as f64))
-            }
-            fn visit_str<E>(self, v: &str) -> Result<Quantity, E> {
-                Ok(Quantity::Text(v.to_string()))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-impl Quantity {
-    pub fn si(&self, kind: coupling::units::Kind, what: &str) -> anyhow::Result<f64> {
-        match self {
-            Quantity::Number(v) => Ok(*v),
-            Quantity::Text(s) => {
-                coupling::units::parse(s, kind).with_context(|| format!("in {what}"))
-            }
-        }
+impl Si for Quantity {
+    fn si_in(&self, kind: coupling::units::Kind, what: &str) -> anyhow::Result<f64> {
+        Quantity::si(self, kind).with_context(|| format!("in {what}"))
     }
 }
 

@@ -8,50 +8,7 @@ use std::fmt;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 
-/// A quantity: a bare number (SI) or a string with a unit (`"7.5 N/mm"`).
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) enum Quantity {
-    /// A bare number, SI.
-    Number(f64),
-    /// A number with a unit.
-    Text(String),
-}
-
-impl fmt::Display for Quantity {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Quantity::Number(v) => write!(f, "{v}"),
-            Quantity::Text(s) => write!(f, "\"{s}\""),
-        }
-    }
-}
-
-struct QuantityVisitor;
-
-impl Visitor<'_> for QuantityVisitor {
-    type Value = Quantity;
-    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("a number (SI) or a string with a unit such as \"7.5 N/mm\"")
-    }
-    fn visit_f64<E>(self, v: f64) -> Result<Quantity, E> {
-        Ok(Quantity::Number(v))
-    }
-    fn visit_i64<E>(self, v: i64) -> Result<Quantity, E> {
-        Ok(Quantity::Number(v as f64))
-    }
-    fn visit_u64<E>(self, v: u64) -> Result<Quantity, E> {
-        Ok(Quantity::Number(v as f64))
-    }
-    fn visit_str<E>(self, v: &str) -> Result<Quantity, E> {
-        Ok(Quantity::Text(v.to_string()))
-    }
-}
-
-impl<'de> Deserialize<'de> for Quantity {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(QuantityVisitor)
-    }
-}
+pub(crate) use crate::units::Quantity;
 
 /// One quantity or a list of them (`inertia = "1e-6 kg m^2"` or `[Ixx, Iyy, Izz]`).
 #[derive(Debug, Clone, PartialEq)]
