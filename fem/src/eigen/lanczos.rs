@@ -58,12 +58,13 @@
 
 use std::time::{Duration, Instant};
 
-use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
+use faer::reborrow::{IntoConst, ReborrowMut};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
 
 use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic};
 use super::spmv::{sym_lower_matmat, sym_lower_mul};
+use super::tall;
 use super::{EigenError, EigenInfo, EigenParams, EigenSolution, spectral_scale, to_hz};
 
 /// Models with fewer DOFs than this go to the dense solver.
@@ -254,8 +255,8 @@ fn mm(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
 }
 
 /// `x -= V (Wᵀ x)` twice; returns the accumulated coefficients `Wᵀ x` (p × b).
-fn project_out(v: MatRef<'_, f64>, w: MatRef<'_, f64>, x: MatMut<'_, f64>, par: Par) -> Mat<f64> {
-    project_out_local_first(v, w, x, par, v.ncols())
+fn project_out(v: MatRef<'_, f64>, w: MatRef<'_, f64>, x: MatMut<'_, f64>) -> Mat<f64> {
+    project_out_local_first(v, w, x, v.ncols())
 }
 
 /// Block classical Gram–Schmidt in two passes whose first pass runs over the last `local`
@@ -271,7 +272,6 @@ fn project_out_local_first(
     v: MatRef<'_, f64>,
     w: MatRef<'_, f64>,
     mut x: MatMut<'_, f64>,
-    par: Par,
     local: usize,
 ) -> Mat<f64> {
     let p = v.ncols();
@@ -281,10 +281,7 @@ fn project_out_local_first(
     }
     let l0 = p - local.min(p);
     for (from, ncols) in [(l0, p - l0), (0, p)] {
-        let vs = v.subcols(from, ncols);
-        let ws = w.subcols(from, ncols);
-        let c = mm(ws.transpose(), x.rb(), par);
-        faer::linalg::matmul::matmul(x.rb_mut(), faer::Accum::Add, vs, c.as_ref(), -1.0, par);
+        let c = tall::project(v.subcols(from, ncols), w.subcols(from, ncols), x.rb_mut());
         let mut hs = h.as_mut().subrows_mut(from, ncols);
         hs += &c;
     }
@@ -303,6 +300,9 @@ fn m_orthonormalize(
     wu: &mut Mat<f64>,
     ref_norm: &[f64],
 ) -> Result<Mat<f64>, EigenError> {
+    if let Some(r) = chol_qr2(u, wu, ref_norm) {
+        return Ok(r);
+    }
     let b = u.ncols();
     let n = u.nrows();
     let mut r = Mat::<f64>::zeros(b, b);
@@ -353,13 +353,57 @@ fn m_orthonormalize(
             ctx.mul_m(x.as_ref(), mx.as_mut());
             x.copy_from(&mx);
             ctx.solve(x.as_mut());
-            project_out(v, w, x.as_mut(), ctx.par);
+            project_out(v, w, x.as_mut());
             ctx.mul_m(x.as_ref(), mx.as_mut());
             u.col_mut(c).copy_from(x.col(0));
             wu.col_mut(c).copy_from(mx.col(0));
         }
     }
     Ok(r)
+}
+
+/// `M`-orthonormalisation of a well-conditioned block by Cholesky QR, twice (CholQR2;
+/// Fukaya, Nakatsukasa, Yanagisawa & Yamamoto, 2014; for a non-Euclidean inner product Lowery &
+/// Langou, 2014): `G = uᵀ(Mu) = LLᵀ`, `u ← u L⁻ᵀ`, `Mu ← (Mu) L⁻ᵀ`, repeated once to restore
+/// orthogonality to working precision. Returns `R = R₂R₁` (upper triangular, `u_in = u_out R`).
+/// Two products over the tall block per pass instead of one per column pair of modified
+/// Gram–Schmidt, and they run over row chunks in parallel ([`tall`]).
+///
+/// `None` (the caller falls back to modified Gram–Schmidt with deflation) when the block is
+/// not safely of full rank: the first pass sees a column that keeps less than 1e-4 of its
+/// `M`-norm against the columns before it (CholQR loses `cond(u)²` digits), or one whose
+/// Euclidean norm shrank below 1e-10 of `ref_norm`, or a Cholesky breakdown.
+fn chol_qr2(u: &mut Mat<f64>, wu: &mut Mat<f64>, ref_norm: &[f64]) -> Option<Mat<f64>> {
+    let b = u.ncols();
+    let mut r_total = Mat::<f64>::identity(b, b);
+    for pass in 0..2 {
+        let g = tall::at_b(u.as_ref(), wu.as_ref());
+        let g = Mat::<f64>::from_fn(b, b, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
+        if !g.as_ref().is_all_finite() {
+            return None;
+        }
+        let llt = g.llt(Side::Lower).ok()?;
+        let l = llt.L();
+        if pass == 0 {
+            for c in 0..b {
+                let keep = l[(c, c)] * l[(c, c)] / g[(c, c)];
+                let enorm = u.col(c).norm_l2();
+                let full_rank = keep >= 1e-8 && enorm > 1e-10 * ref_norm[c].max(f64::MIN_POSITIVE);
+                if !full_rank {
+                    return None;
+                }
+            }
+        }
+        // L⁻ᵀ (upper triangular) from L⁻¹
+        let mut linv = Mat::<f64>::identity(b, b);
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, linv.as_mut(), Par::Seq);
+        let linv_t = linv.transpose().to_owned();
+        *u = tall::a_c(u.as_ref(), linv_t.as_ref());
+        *wu = tall::a_c(wu.as_ref(), linv_t.as_ref());
+        let rt = l.transpose().to_owned();
+        r_total = &rt * &r_total;
+    }
+    Some(r_total)
 }
 
 /// Column `d < c` shared and column `c` mutable, as contiguous slices.
@@ -626,7 +670,6 @@ where
                 v.subcols(0, j + b),
                 w.subcols(0, j + b),
                 u.as_mut(),
-                ctx.par,
                 2 * b,
             );
             // T[0..j+b, j..j+b] = H (the diagonal block symmetrised)
@@ -709,7 +752,7 @@ where
         if complete {
             // ---- extract, refine by Rayleigh quotients, verify residuals ----
             let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
-            let mut phi = mm(v.subcols(0, j), ysel.as_ref(), ctx.par);
+            let mut phi = tall::a_c(v.subcols(0, j), ysel.as_ref());
             let mut kp = sym_lower_mul(k, phi.as_ref(), ctx.par);
             let mut mp = sym_lower_mul(m, phi.as_ref(), ctx.par);
             ctx.matvecs += 2 * count;
@@ -851,8 +894,8 @@ where
         let nkeep = (nev + (j - nev.min(j)) / 2).max(nev).min(j - b);
         let keep: Vec<usize> = order[..nkeep].to_vec();
         let yk = Mat::<f64>::from_fn(j, nkeep, |r, c| y[(r, keep[c])]);
-        let nv = mm(v.subcols(0, j), yk.as_ref(), ctx.par);
-        let nw = mm(w.subcols(0, j), yk.as_ref(), ctx.par);
+        let nv = tall::a_c(v.subcols(0, j), yk.as_ref());
+        let nw = tall::a_c(w.subcols(0, j), yk.as_ref());
         let resid_v = v.subcols(j, b).to_owned();
         let resid_w = w.subcols(j, b).to_owned();
         v.subcols_mut(0, nkeep).copy_from(&nv);
@@ -887,7 +930,7 @@ fn rayleigh_ritz(
 ) -> Option<RitzBlock> {
     let c = x.ncols();
     let mx = sym_lower_mul(m, x, par);
-    let g = mm(x.transpose(), mx.as_ref(), par);
+    let g = tall::at_b(x, mx.as_ref());
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
     // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ (and M Q = (M X) L⁻ᵀ alike)
@@ -899,15 +942,15 @@ fn rayleigh_ritz(
     let q = lower_solve(x);
     let mq = lower_solve(mx.as_ref());
     let kq = sym_lower_mul(k, q.as_ref(), par);
-    let h = mm(q.transpose(), kq.as_ref(), par);
+    let h = tall::at_b(q.as_ref(), kq.as_ref());
     let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;
     let lam: Vec<f64> = (0..c).map(|i| evd.S().column_vector()[i]).collect();
     Some((
         lam,
-        mm(q.as_ref(), evd.U(), par),
-        mm(kq.as_ref(), evd.U(), par),
-        mm(mq.as_ref(), evd.U(), par),
+        tall::a_c(q.as_ref(), evd.U()),
+        tall::a_c(kq.as_ref(), evd.U()),
+        tall::a_c(mq.as_ref(), evd.U()),
     ))
 }
 

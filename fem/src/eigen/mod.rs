@@ -43,6 +43,7 @@ mod lanczos;
 pub mod nested;
 pub mod ordering;
 mod spmv;
+mod tall;
 
 use std::time::Duration;
 

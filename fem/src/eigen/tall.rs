@@ -1,0 +1,132 @@
+//! Products of tall, skinny dense matrices (`n × p` with `n ≫ p`) over row chunks in parallel.
+//!
+//! The Lanczos basis `V`, `W = MV` has `n` ≈ 10⁵–10⁶ rows and tens of columns; its products
+//! `Wᵀx` (a reduction over rows) and `x − V c`, `V Y` (independent rows) are memory-bound
+//! passes over the basis. faer's own parallel `matmul` synchronises its threads inside each
+//! product, which on a 2-core machine costs more than it saves (see the performance notes in
+//! `lanczos.rs`); here the rows are cut into fixed chunks of [`ROWS`] and the chunks are run by
+//! `rayon::join`, each chunk a sequential faer product.
+//!
+//! **Deterministic**: the chunks depend only on `n` (not on the number of threads) and the
+//! partial sums of `Wᵀx` are added in a fixed tree order, so the results are bit-for-bit the
+//! same on any machine and thread count.
+
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+
+/// Rows per chunk: big enough that a chunk's product outweighs a task's overhead (≈ µs),
+/// small enough that a 2-core machine gets balanced work for `n` ≳ 30 000.
+pub(crate) const ROWS: usize = 16_384;
+
+/// Splits `n` rows into two parts at a multiple of [`ROWS`] (the larger part first).
+fn split(n: usize) -> usize {
+    n.div_ceil(ROWS).div_ceil(2) * ROWS
+}
+
+/// `aᵀ b` (`p × q`) for tall `a` (`n × p`) and `b` (`n × q`).
+pub(crate) fn at_b(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    debug_assert_eq!(a.nrows(), b.nrows());
+    let n = a.nrows();
+    if n <= ROWS {
+        let mut c = Mat::<f64>::zeros(a.ncols(), b.ncols());
+        faer::linalg::matmul::matmul(c.as_mut(), Accum::Replace, a.transpose(), b, 1.0, Par::Seq);
+        return c;
+    }
+    let mid = split(n);
+    let (mut top, bottom) = rayon::join(
+        || at_b(a.subrows(0, mid), b.subrows(0, mid)),
+        || at_b(a.subrows(mid, n - mid), b.subrows(mid, n - mid)),
+    );
+    top += &bottom;
+    top
+}
+
+/// `x += alpha · a c` for tall `x` (`n × q`), `a` (`n × p`) and small `c` (`p × q`).
+pub(crate) fn add_a_c(mut x: MatMut<'_, f64>, a: MatRef<'_, f64>, c: MatRef<'_, f64>, alpha: f64) {
+    debug_assert_eq!(x.nrows(), a.nrows());
+    let n = x.nrows();
+    if n <= ROWS {
+        faer::linalg::matmul::matmul(x.rb_mut(), Accum::Add, a, c, alpha, Par::Seq);
+        return;
+    }
+    let mid = split(n);
+    let (xt, xb) = x.split_at_row_mut(mid);
+    rayon::join(
+        || add_a_c(xt, a.subrows(0, mid), c, alpha),
+        || add_a_c(xb, a.subrows(mid, n - mid), c, alpha),
+    );
+}
+
+/// `a c` (`n × q`) for tall `a` (`n × p`) and small `c` (`p × q`).
+pub(crate) fn a_c(a: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
+    let mut x = Mat::<f64>::zeros(a.nrows(), c.ncols());
+    add_a_c(x.as_mut(), a, c, 1.0);
+    x
+}
+
+/// `x −= V (Wᵀ x)` for tall `v`, `w` (`n × p`) and `x` (`n × q`); returns `Wᵀ x` (`p × q`).
+pub(crate) fn project(v: MatRef<'_, f64>, w: MatRef<'_, f64>, mut x: MatMut<'_, f64>) -> Mat<f64> {
+    let c = at_b(w, x.rb());
+    add_a_c(x.rb_mut(), v, c.as_ref(), -1.0);
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn filled(n: usize, p: usize, seed: u64) -> Mat<f64> {
+        let mut s = seed;
+        Mat::from_fn(n, p, |_, _| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+    }
+
+    fn max_abs(a: MatRef<'_, f64>) -> f64 {
+        let mut m = 0.0f64;
+        for j in 0..a.ncols() {
+            for i in 0..a.nrows() {
+                m = m.max(a[(i, j)].abs());
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn chunked_products_equal_plain_ones() {
+        // n spans several chunks and does not divide by ROWS
+        let n = 3 * ROWS + 1234;
+        let (a, b, c) = (filled(n, 7, 1), filled(n, 5, 2), filled(7, 5, 3));
+        let plain = a.transpose() * &b;
+        let d = &at_b(a.as_ref(), b.as_ref()) - &plain;
+        assert!(max_abs(d.as_ref()) <= 1e-12 * max_abs(plain.as_ref()));
+        let plain = &a * &c;
+        let d = &a_c(a.as_ref(), c.as_ref()) - &plain;
+        assert!(max_abs(d.as_ref()) <= 1e-14 * max_abs(plain.as_ref()));
+        let mut x = b.clone();
+        let h = project(a.as_ref(), a.as_ref(), x.as_mut());
+        let want = &b - &a * (a.transpose() * &b);
+        assert!(max_abs((&x - &want).as_ref()) <= 1e-11 * max_abs(want.as_ref()));
+        assert!(max_abs((&h - a.transpose() * &b).as_ref()) <= 1e-11);
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let n = 5 * ROWS + 17;
+        let (a, b) = (filled(n, 9, 4), filled(n, 6, 5));
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let three = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let r1 = one.install(|| at_b(a.as_ref(), b.as_ref()));
+        let r3 = three.install(|| at_b(a.as_ref(), b.as_ref()));
+        assert_eq!(r1, r3);
+    }
+}
