@@ -309,11 +309,12 @@ fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
         )?;
         writeln!(
             o,
-            "solver: block Lanczos, {} factorisations, {} solves, nnz(L) {}, {:.2e} flop per factorisation, Sturm count {} below {:.4e} rad^2/s^2 (checked)",
+            "solver: block Lanczos, {} factorisations, {} solves, nnz(L) {}, {:.2e} flop per factorisation ({:.1} GFLOP/s), Sturm count {} below {:.4e} rad^2/s^2 (checked)",
             info.factorizations,
             info.solves,
             info.nnz_l,
             info.factor_flops,
+            factor_rate_gflops(r),
             info.sturm_count,
             info.sturm_shift
         )?;
@@ -331,6 +332,18 @@ fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
         )
     })();
     o
+}
+
+/// Flop rate of the numeric factorisations: flops per factorisation × their number over their
+/// total time, in GFLOP/s (compare with the dense matrix-multiply rate that
+/// `cargo run --release -p fem --example gemm_rate` prints for this machine).
+fn factor_rate_gflops(r: &ModalResult) -> f64 {
+    let info = &r.solution_info;
+    if r.timing.factorization_s > 0.0 {
+        info.factorizations as f64 * info.factor_flops / r.timing.factorization_s * 1e-9
+    } else {
+        0.0
+    }
 }
 
 fn json(s: &Setup, r: &ModalResult, read_s: f64) -> String {
@@ -356,6 +369,7 @@ fn json(s: &Setup, r: &ModalResult, read_s: f64) -> String {
             "restarts": info.restarts,
             "nnz_l": info.nnz_l,
             "factor_flops": info.factor_flops,
+            "factor_gflop_per_s": factor_rate_gflops(r),
             "sturm_count": info.sturm_count,
             "sturm_shift": info.sturm_shift,
             "shifts": info.shifts,
