@@ -4,8 +4,11 @@
 //! The sparsity pattern is built once from the node graph of the mesh, at the level of
 //! free DOFs (fixed DOFs eliminated), together with each element's positions in the value
 //! array; every later assembly (stiffness, mass, a design change) only refills values.
-//! Element matrices are computed in parallel (rayon) in chunks and scattered serially, so
-//! the result does not depend on the number of threads.
+//! K and M are assembled in one pass over the elements ([`Assembler::assemble_pair`]):
+//! element matrices are computed in parallel (rayon) in chunks, and each chunk is scattered
+//! in parallel by tasks that own disjoint ranges of the value arrays and walk the chunk in
+//! element order, so every entry is summed in element order and the result does not depend
+//! on the number of threads (it equals a serial scatter bit for bit).
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use nalgebra::{Dim, Matrix, RawStorage};
@@ -76,13 +79,6 @@ pub enum Operator {
     Mass(MassKind),
 }
 
-fn element_dofs(nodes: &[u32], dofs: &DofMap) -> Vec<u32> {
-    nodes
-        .iter()
-        .flat_map(|&n| (0..6).map(move |k| dofs.free[6 * n as usize + k]))
-        .collect()
-}
-
 impl Assembler {
     /// Build the DOF numbering and the pattern for `model` with the full DOFs in `fixed`
     /// (length `6 · nodes`) held at zero.
@@ -118,23 +114,48 @@ impl Assembler {
         let dofs = DofMap { free, full, active };
         let n = dofs.n_free();
 
-        // Node graph (lower: neighbour ≥ node).
+        // Node graph (lower: neighbour ≥ node), sorted, the node itself first.
         let mut adj: Vec<Vec<u32>> = vec![Vec::new(); nn];
         for k in 0..model.elements.len() {
             let en = model.element_nodes(k);
             for &a in en {
                 for &b in en {
-                    if b >= a {
+                    if b > a {
                         adj[a as usize].push(b);
                     }
                 }
             }
         }
-        for (n, a) in adj.iter_mut().enumerate() {
+        adj.par_iter_mut().enumerate().for_each(|(n, a)| {
             a.push(n as u32);
             a.sort_unstable();
             a.dedup();
+        });
+        // Free DOFs of each node before component d: rank[7 n + d], d = 0..=6.
+        let mut rank = vec![0u32; 7 * nn];
+        for node in 0..nn {
+            for d in 0..6 {
+                let f = u32::from(dofs.free[6 * node + d] != u32::MAX);
+                rank[7 * node + d + 1] = rank[7 * node + d] + f;
+            }
         }
+        let nfree = |node: usize| rank[7 * node + 6] as usize;
+        // `before[a][k]`: free rows of the neighbours adj[a][1..k] (the rows of column
+        // block a that precede node adj[a][k]).
+        let before: Vec<Vec<u32>> = adj
+            .par_iter()
+            .map(|a| {
+                let mut acc = 0u32;
+                let mut out = Vec::with_capacity(a.len());
+                for (k, &b) in a.iter().enumerate() {
+                    out.push(acc);
+                    if k > 0 {
+                        acc += rank[7 * b as usize + 6];
+                    }
+                }
+                out
+            })
+            .collect();
         // Columns of free DOFs in order; rows ascending because free numbering follows
         // (node, component).
         let mut col_ptr = Vec::with_capacity(n + 1);
@@ -160,47 +181,76 @@ impl Assembler {
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
 
-        // Positions of every element's lower-triangle entries.
-        let mut lists: Vec<Vec<u32>> = (0..model.elements.len())
-            .map(|k| element_dofs(model.element_nodes(k), &dofs))
+        // Positions of every element's lower-triangle entries: the entry (row DOF (B, dr),
+        // column DOF (A, dc)), A ≤ B, sits at col_ptr + (rows of A from dc to dr) if A = B,
+        // else col_ptr + (rows of A from dc) + (rows of the neighbours of A before B)
+        // + (rows of B before dr).
+        let ne = model.elements.len();
+        let node_lists: Vec<&[u32]> = (0..ne)
+            .map(|k| model.element_nodes(k))
+            .chain(
+                model
+                    .point_masses
+                    .iter()
+                    .map(|(node, _)| std::slice::from_ref(node)),
+            )
             .collect();
-        lists.extend(
-            model
-                .point_masses
-                .iter()
-                .map(|(node, _)| element_dofs(&[*node], &dofs)),
-        );
-        let per: Vec<Vec<u32>> = lists
-            .par_iter()
-            .map(|ed| {
-                let m = ed.len();
-                let mut pos = Vec::with_capacity(m * (m + 1) / 2);
-                for j in 0..m {
-                    for i in j..m {
-                        let (ri, rj) = (ed[i], ed[j]);
-                        if ri == u32::MAX || rj == u32::MAX {
-                            pos.push(u32::MAX);
-                            continue;
-                        }
-                        let (r, c) = if ri >= rj { (ri, rj) } else { (rj, ri) };
-                        let start = symbolic.col_ptr()[c as usize];
-                        let rows = &symbolic.row_idx()[start..symbolic.col_ptr()[c as usize + 1]];
-                        let k = rows
-                            .binary_search(&(r as usize))
-                            .expect("pattern holds every element entry");
-                        pos.push((start + k) as u32);
+        let mut offsets = Vec::with_capacity(node_lists.len() + 1);
+        offsets.push(0usize);
+        for l in &node_lists {
+            let m = 6 * l.len();
+            offsets.push(offsets.last().copied().unwrap_or(0) + m * (m + 1) / 2);
+        }
+        let mut positions = vec![0u32; offsets.last().copied().unwrap_or(0)];
+        let col_ptr = symbolic.col_ptr();
+        let slices = split_by_offsets(&mut positions, &offsets);
+        slices
+            .into_par_iter()
+            .zip(node_lists.par_iter())
+            .for_each(|(pos, en)| {
+                let nen = en.len();
+                // index of the larger node in the adjacency of the smaller, per node pair
+                let mut kidx = [[0u32; 4]; 4];
+                for p in 0..nen {
+                    for q in 0..nen {
+                        let (a, b) = (en[p].min(en[q]), en[p].max(en[q]));
+                        let k = adj[a as usize]
+                            .binary_search(&b)
+                            .expect("the node graph holds every element pair");
+                        kidx[p][q] = k as u32;
                     }
                 }
-                pos
-            })
-            .collect();
-        let mut offsets = Vec::with_capacity(per.len() + 1);
-        offsets.push(0);
-        let mut positions = Vec::with_capacity(per.iter().map(Vec::len).sum());
-        for p in per {
-            positions.extend_from_slice(&p);
-            offsets.push(positions.len());
-        }
+                let m = 6 * nen;
+                let mut t = 0;
+                for j in 0..m {
+                    for i in j..m {
+                        let (p, q) = (j / 6, i / 6);
+                        let rj = dofs.free[6 * en[p] as usize + j % 6];
+                        let ri = dofs.free[6 * en[q] as usize + i % 6];
+                        pos[t] = if ri == u32::MAX || rj == u32::MAX {
+                            u32::MAX
+                        } else {
+                            // (column node, its component), (row node, its component)
+                            let ((ca, dc), (rb, dr), col) = if ri >= rj {
+                                ((en[p], j % 6), (en[q], i % 6), rj)
+                            } else {
+                                ((en[q], i % 6), (en[p], j % 6), ri)
+                            };
+                            let (ca, rb) = (ca as usize, rb as usize);
+                            let base = col_ptr[col as usize] as u32;
+                            let off = if ca == rb {
+                                rank[7 * ca + dr] - rank[7 * ca + dc]
+                            } else {
+                                nfree(ca) as u32 - rank[7 * ca + dc]
+                                    + before[ca][kidx[p][q] as usize]
+                                    + rank[7 * rb + dr]
+                            };
+                            base + off
+                        };
+                        t += 1;
+                    }
+                }
+            });
         Ok(Assembler {
             dofs,
             symbolic,
@@ -222,28 +272,118 @@ impl Assembler {
     /// Assemble `op` for `model` (which must be the model the pattern was built for, or
     /// one with the same mesh and point-mass nodes) into the lower triangle.
     pub fn assemble(&self, model: &ShellModel, op: Operator) -> SparseColMat<usize, f64> {
-        let mut values = vec![0.0f64; self.nnz()];
+        let (k, m) = match op {
+            Operator::Stiffness => self.fill(model, true, None),
+            Operator::Mass(kind) => self.fill(model, false, Some(kind)),
+        };
+        let values = if matches!(op, Operator::Stiffness) {
+            k
+        } else {
+            m
+        };
+        SparseColMat::new(self.symbolic.clone(), values)
+    }
+
+    /// Assemble the stiffness K and the mass M of kind `mass` in one pass over the elements
+    /// (lower triangles). Bit-for-bit equal to [`Assembler::assemble`] of each.
+    pub fn assemble_pair(
+        &self,
+        model: &ShellModel,
+        mass: MassKind,
+    ) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        let (k, m) = self.fill(model, true, Some(mass));
+        let (sk, sm) = rayon::join(|| self.symbolic.clone(), || self.symbolic.clone());
+        (SparseColMat::new(sk, k), SparseColMat::new(sm, m))
+    }
+
+    /// The value arrays of K (if `stiffness`) and M (if `mass`; empty vectors otherwise).
+    ///
+    /// Elements are taken in chunks; each chunk's element matrices (lower triangles) are
+    /// computed in parallel into a buffer, then scattered in parallel with every task
+    /// owning a contiguous range of the value arrays and walking the chunk in element
+    /// order. Every value is therefore summed in element order, exactly as by a serial
+    /// scatter, whatever the number of threads.
+    fn fill(
+        &self,
+        model: &ShellModel,
+        stiffness: bool,
+        mass: Option<MassKind>,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let nnz = self.nnz();
+        let mut vk = if stiffness {
+            vec![0.0f64; nnz]
+        } else {
+            Vec::new()
+        };
+        let mut vm = if mass.is_some() {
+            vec![0.0f64; nnz]
+        } else {
+            Vec::new()
+        };
         let ne = model.elements.len();
-        const CHUNK: usize = 2048;
+        const CHUNK: usize = 512;
+        let tasks = rayon::current_num_threads().clamp(1, 256);
+        let bounds: Vec<usize> = (0..=tasks).map(|t| nnz * t / tasks).collect();
+        let mut bk: Vec<f64> = Vec::new();
+        let mut bm: Vec<f64> = Vec::new();
         for start in (0..ne).step_by(CHUNK) {
             let end = (start + CHUNK).min(ne);
-            let mats: Vec<ElementMatrix> = (start..end)
-                .into_par_iter()
-                .map(|k| element_matrix(&model.elements[k], op))
-                .collect();
-            for (k, m) in (start..end).zip(&mats) {
-                match m {
-                    ElementMatrix::Quad(m) => self.scatter(k, m, &mut values),
-                    ElementMatrix::Triangle(m) => self.scatter(k, m, &mut values),
-                }
+            let (o0, o1) = (self.offsets[start], self.offsets[end]);
+            let local: Vec<usize> = self.offsets[start..=end].iter().map(|o| o - o0).collect();
+            if stiffness {
+                bk.resize(o1 - o0, 0.0);
             }
+            if mass.is_some() {
+                bm.resize(o1 - o0, 0.0);
+            }
+            let sk = split_by_offsets_or_empty(&mut bk, &local, stiffness);
+            let sm = split_by_offsets_or_empty(&mut bm, &local, mass.is_some());
+            sk.into_par_iter()
+                .zip(sm.into_par_iter())
+                .enumerate()
+                .for_each(|(e, (ok, om))| {
+                    let el = &model.elements[start + e];
+                    if stiffness {
+                        match el {
+                            ShellElement::Quad(q) => lower_into(&q.stiffness(), ok),
+                            ShellElement::Triangle(t) => lower_into(&t.stiffness(), ok),
+                        }
+                    }
+                    if let Some(kind) = mass {
+                        match el {
+                            ShellElement::Quad(q) => lower_into(&q.mass(kind), om),
+                            ShellElement::Triangle(t) => lower_into(&t.mass(kind), om),
+                        }
+                    }
+                });
+            let pos = &self.positions[o0..o1];
+            let rk = split_by_offsets_or_empty(&mut vk, &bounds, stiffness);
+            let rm = split_by_offsets_or_empty(&mut vm, &bounds, mass.is_some());
+            let (bk, bm) = (&bk, &bm);
+            rk.into_par_iter()
+                .zip(rm.into_par_iter())
+                .enumerate()
+                .for_each(|(t, (yk, ym))| {
+                    let (lo, hi) = (bounds[t] as u32, bounds[t + 1] as u32);
+                    for (e, &p) in pos.iter().enumerate() {
+                        if p >= lo && p < hi {
+                            let r = (p - lo) as usize;
+                            if stiffness {
+                                yk[r] += bk[e];
+                            }
+                            if mass.is_some() {
+                                ym[r] += bm[e];
+                            }
+                        }
+                    }
+                });
         }
-        if let Operator::Mass(_) = op {
+        if mass.is_some() {
             for (p, (_, pm)) in model.point_masses.iter().enumerate() {
-                self.scatter(ne + p, &pm.mass_matrix(), &mut values);
+                self.scatter(ne + p, &pm.mass_matrix(), &mut vm);
             }
         }
-        SparseColMat::new(self.symbolic.clone(), values)
+        (vk, vm)
     }
 
     /// Add the lower triangle of element `k`'s matrix `m` into `values`.
@@ -274,20 +414,38 @@ impl Assembler {
     }
 }
 
-/// An element matrix, kept at its fixed size (no heap allocation per element; the size
-/// difference of the variants is the point, so they are not boxed).
-#[allow(clippy::large_enum_variant)]
-enum ElementMatrix {
-    Quad(crate::element::Matrix24),
-    Triangle(crate::element::Matrix18),
+/// The lower triangle of `m`, column by column (`for j { for i in j.. }`), into `out`.
+fn lower_into<const D: usize>(m: &nalgebra::SMatrix<f64, D, D>, out: &mut [f64]) {
+    let mut t = 0;
+    for j in 0..D {
+        let col = m.column(j);
+        let len = D - j;
+        out[t..t + len].copy_from_slice(&col.as_slice()[j..]);
+        t += len;
+    }
 }
 
-fn element_matrix(e: &ShellElement, op: Operator) -> ElementMatrix {
-    match (e, op) {
-        (ShellElement::Quad(q), Operator::Stiffness) => ElementMatrix::Quad(q.stiffness()),
-        (ShellElement::Quad(q), Operator::Mass(kind)) => ElementMatrix::Quad(q.mass(kind)),
-        (ShellElement::Triangle(t), Operator::Stiffness) => ElementMatrix::Triangle(t.stiffness()),
-        (ShellElement::Triangle(t), Operator::Mass(kind)) => ElementMatrix::Triangle(t.mass(kind)),
+/// `v` cut at `offsets` (ascending, starting at 0, ending at `v.len()`).
+fn split_by_offsets<'a, T>(mut v: &'a mut [T], offsets: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(offsets.len().saturating_sub(1));
+    for w in offsets.windows(2) {
+        let (head, tail) = v.split_at_mut(w[1] - w[0]);
+        out.push(head);
+        v = tail;
+    }
+    out
+}
+
+/// [`split_by_offsets`], or as many empty slices when `used` is false.
+fn split_by_offsets_or_empty<'a, T>(
+    v: &'a mut [T],
+    offsets: &[usize],
+    used: bool,
+) -> Vec<&'a mut [T]> {
+    if used {
+        split_by_offsets(v, offsets)
+    } else {
+        (1..offsets.len()).map(|_| Default::default()).collect()
     }
 }
 

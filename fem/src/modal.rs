@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use faer::Mat;
 use faer::sparse::SparseColMat;
 
-use crate::assembly::{Assembler, Operator, singular_error};
+use crate::assembly::{Assembler, singular_error};
 use crate::constraint::{Fix, fixed_dofs};
 use crate::eigen::{
     EigenError, EigenParams, EigenSolution, participation, rigid_body_influence, solve_sparse,
@@ -132,10 +132,7 @@ pub fn assemble_system(
     let assembler = Assembler::new(model, &fixed)?;
     let pattern_time = t0.elapsed();
     let t1 = Instant::now();
-    let (k, m) = rayon::join(
-        || assembler.assemble(model, Operator::Stiffness),
-        || assembler.assemble(model, Operator::Mass(mass)),
-    );
+    let (k, m) = assembler.assemble_pair(model, mass);
     Ok(System {
         assembler,
         k,

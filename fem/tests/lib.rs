@@ -1,5 +1,7 @@
 //! Integration tests of the `fem` crate (one test binary).
 
+mod assembly;
+mod assembly_reference;
 mod eigen;
 mod element_beams;
 mod element_common;

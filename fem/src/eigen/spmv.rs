@@ -3,22 +3,49 @@
 //! A symmetric matrix `A` is stored as its lower triangle `L` (row ≥ col) in compressed sparse
 //! column form. The product is `A x = L x + Lᵀ x − diag(A) x`: every stored entry `a_ij` with
 //! `i > j` contributes `a_ij x_j` to `y_i` and `a_ij x_i` to `y_j`; a diagonal entry contributes
-//! once. One pass over the stored entries serves all columns of a block.
+//! once. One pass over the stored entries serves a panel of up to [`PANEL`] columns of the
+//! block, held row-major as fixed-size arrays so the inner loops are unrolled.
+//!
+//! **Node blocks.** Shell matrices have 6 DOFs per node, so the 6 columns of a node share
+//! their rows below the node's diagonal block: column `j + k` stores exactly the rows of
+//! column `j` from its `k`-th on. Such a group of [`GROUP`] columns is detected from the
+//! structure (never assumed) and processed together: each shared row `i` reads `x_i` and
+//! updates `y_i` once for the 6 columns instead of 6 times. Columns not in a group take the
+//! one-column path; both give `y` up to rounding order.
+//!
+//! **Parallel.** With `Par::Rayon(_)` (any thread count, even one) and enough work the stored
+//! columns are cut into [`PAR_CHUNKS`] contiguous chunks of about equal stored entries (the
+//! cut depends only on the matrix, not on the thread count). A chunk owning columns `j0..j1` writes rows `j0..j1` of `y`
+//! directly and the rows `≥ j1` it reaches through `L x` into a private buffer; the buffers
+//! are then added in chunk order. The result therefore does not depend on the number of
+//! threads; it may differ from `Par::Seq` (one chunk) in the last bits, because the sums are
+//! grouped differently.
 
 use faer::reborrow::ReborrowMut;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
-/// Minimum number of stored entries times block width before the product is split across threads.
-const PAR_WORK_THRESHOLD: usize = 200_000;
+/// Widest panel of columns of `x` handled in one pass over the matrix.
+pub const PANEL: usize = 8;
+
+/// Columns processed together when they form a node block (6 DOFs per node).
+pub const GROUP: usize = 6;
+
+/// Stored entries times panel width below which a product stays on one thread.
+const PAR_WORK_THRESHOLD: usize = 1_000_000;
+
+/// Chunks of columns of a parallel product (two: the far-row buffers of a chunk span most
+/// rows on a mesh numbered by Gmsh, so more chunks cost more than they gain on 2 cores).
+pub const PAR_CHUNKS: usize = 2;
 
 /// `out = A · x` for the symmetric `A` whose lower triangle is `a_lower` (entries above the
 /// diagonal are ignored).
 ///
-/// `x` is `n × b` (any `b`, one pass over the matrix), `out` is `n × b` and is overwritten.
-/// With `Par::Rayon(t)` and enough work, the stored columns are split into `t` contiguous
-/// chunks, each accumulating into its own buffer, then summed.
+/// `x` is `n × b` (any `b`; one pass over the matrix per panel of [`PANEL`] columns), `out` is
+/// `n × b` and is overwritten. With `Par::Rayon(_)` and enough work the product runs in
+/// [`PAR_CHUNKS`] chunks on rayon's pool (see the module docs: independent of the thread
+/// count, equal to `Par::Seq` up to rounding).
 ///
 /// # Panics
 /// If the dimensions do not agree.
@@ -41,48 +68,22 @@ pub fn sym_lower_matmat(
     if b == 0 || n == 0 {
         return;
     }
-    // Row-major copy of x: the b values of one row are contiguous, so one stored entry
-    // updates a short contiguous run.
-    let mut xt = vec![0.0f64; n * b];
-    for c in 0..b {
-        let col = x.col(c);
-        for i in 0..n {
-            xt[i * b + c] = col[i];
+    let mut c0 = 0;
+    while c0 < b {
+        let w = (b - c0).min(PANEL);
+        let xp = x.subcols(c0, w);
+        let op = out.rb_mut().subcols_mut(c0, w);
+        match w {
+            1 => panel::<1>(a_lower, xp, op, par),
+            2 => panel::<2>(a_lower, xp, op, par),
+            3 => panel::<3>(a_lower, xp, op, par),
+            4 => panel::<4>(a_lower, xp, op, par),
+            5 => panel::<5>(a_lower, xp, op, par),
+            6 => panel::<6>(a_lower, xp, op, par),
+            7 => panel::<7>(a_lower, xp, op, par),
+            _ => panel::<8>(a_lower, xp, op, par),
         }
-    }
-    let nnz = a_lower.compute_nnz();
-    let threads = match par {
-        Par::Seq => 1,
-        Par::Rayon(t) => t.get(),
-    };
-    let yt = if threads > 1 && nnz * b >= PAR_WORK_THRESHOLD {
-        let chunks = split_by_nnz(a_lower, threads);
-        let parts: Vec<Vec<f64>> = chunks
-            .par_iter()
-            .map(|&(j0, j1)| {
-                let mut y = vec![0.0f64; n * b];
-                accumulate(a_lower, &xt, &mut y, b, j0, j1);
-                y
-            })
-            .collect();
-        let mut it = parts.into_iter();
-        let mut y = it.next().unwrap_or_else(|| vec![0.0; n * b]);
-        for p in it {
-            y.par_iter_mut()
-                .zip(p.par_iter())
-                .for_each(|(a, b)| *a += *b);
-        }
-        y
-    } else {
-        let mut y = vec![0.0f64; n * b];
-        accumulate(a_lower, &xt, &mut y, b, 0, n);
-        y
-    };
-    for c in 0..b {
-        let mut col = out.rb_mut().col_mut(c);
-        for i in 0..n {
-            col[i] = yt[i * b + c];
-        }
+        c0 += w;
     }
 }
 
@@ -95,6 +96,101 @@ pub fn sym_lower_mul(
     let mut out = Mat::zeros(x.nrows(), x.ncols());
     sym_lower_matmat(a_lower, x, out.as_mut(), par);
     out
+}
+
+/// Rows per block of the row-major copies.
+const ROW_BLOCK: usize = 4096;
+
+/// One panel of exactly `W` columns.
+fn panel<const W: usize>(
+    a: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    mut out: MatMut<'_, f64>,
+    par: Par,
+) {
+    let n = a.nrows();
+    // Row-major copy of x, block of rows by block of rows (cache-friendly both ways).
+    let mut xt = vec![[0.0f64; W]; n];
+    for (blk, rows) in xt.chunks_mut(ROW_BLOCK).enumerate() {
+        let r0 = blk * ROW_BLOCK;
+        for c in 0..W {
+            let col = x.col(c).subrows(r0, rows.len());
+            for (r, v) in rows.iter_mut().zip(col.iter()) {
+                r[c] = *v;
+            }
+        }
+    }
+    let nnz = a.compute_nnz();
+    // Whatever the thread count (even one), so the result depends only on `par`'s kind.
+    let parallel = matches!(par, Par::Rayon(_)) && nnz * W >= PAR_WORK_THRESHOLD;
+    let mut y = vec![[0.0f64; W]; n];
+    if parallel {
+        let chunks = split_by_nnz(a, PAR_CHUNKS);
+        let mut own: Vec<&mut [[f64; W]]> = Vec::with_capacity(chunks.len());
+        let mut rest = y.as_mut_slice();
+        for &(j0, j1) in &chunks {
+            let (head, tail) = rest.split_at_mut(j1 - j0);
+            own.push(head);
+            rest = tail;
+        }
+        let far: Vec<Vec<[f64; W]>> = chunks
+            .par_iter()
+            .zip(own.into_par_iter())
+            .map(|(&(j0, j1), own)| {
+                let rmax = max_row(a, j0, j1).max(j1);
+                let mut far = vec![[0.0f64; W]; rmax - j1];
+                accumulate::<W>(a, &xt, own, &mut far, j0, j1);
+                far
+            })
+            .collect();
+        // y[j1_c ..] += far_c, in chunk order for every row.
+        y.par_chunks_mut(ROW_BLOCK)
+            .enumerate()
+            .for_each(|(blk, ys)| {
+                let r0 = blk * ROW_BLOCK;
+                let r1 = r0 + ys.len();
+                for (&(_, j1), f) in chunks.iter().zip(&far) {
+                    let (lo, hi) = (r0.max(j1), r1.min(j1 + f.len()));
+                    for r in lo..hi.max(lo) {
+                        add(&mut ys[r - r0], &f[r - j1]);
+                    }
+                }
+            });
+    } else {
+        accumulate::<W>(a, &xt, &mut y, &mut [], 0, n);
+    }
+    for (blk, rows) in y.chunks(ROW_BLOCK).enumerate() {
+        let r0 = blk * ROW_BLOCK;
+        for c in 0..W {
+            let col = out.rb_mut().col_mut(c).subrows_mut(r0, rows.len());
+            for (o, r) in col.iter_mut().zip(rows) {
+                *o = r[c];
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn add<const W: usize>(y: &mut [f64; W], x: &[f64; W]) {
+    for c in 0..W {
+        y[c] += x[c];
+    }
+}
+
+#[inline(always)]
+fn axpy<const W: usize>(y: &mut [f64; W], v: f64, x: &[f64; W]) {
+    for c in 0..W {
+        y[c] += v * x[c];
+    }
+}
+
+/// Largest stored row + 1 of columns `j0..j1` (0 if none).
+fn max_row(a: SparseColMatRef<'_, usize, f64>, j0: usize, j1: usize) -> usize {
+    let sym = a.symbolic();
+    let rows = sym.row_idx();
+    (j0..j1)
+        .flat_map(|j| rows[sym.col_range(j)].iter())
+        .fold(0, |m, &i| m.max(i + 1))
 }
 
 /// Splits the columns into `parts` contiguous ranges with about equal stored entries.
@@ -118,41 +214,122 @@ fn split_by_nnz(a: SparseColMatRef<'_, usize, f64>, parts: usize) -> Vec<(usize,
     out
 }
 
-/// y += (L + Lᵀ − diag) x restricted to stored columns `j0..j1`, row-major blocks of width `b`.
-fn accumulate(
+/// Whether columns `j..j + GROUP` form a node block: column `j + k` holds exactly the rows
+/// of column `j` from position `k` on, the first `GROUP` rows of column `j` are
+/// `j..j + GROUP`, and every later row lies below them. Returns the position ranges'
+/// starts of the `GROUP` columns and the number of shared rows below the block.
+#[inline]
+fn node_group(
     a: SparseColMatRef<'_, usize, f64>,
-    xt: &[f64],
-    y: &mut [f64],
-    b: usize,
+    j: usize,
+    j1: usize,
+) -> Option<([usize; GROUP], usize)> {
+    if j + GROUP > j1 {
+        return None;
+    }
+    let sym = a.symbolic();
+    let rows = sym.row_idx();
+    let r0 = sym.col_range(j);
+    let len = r0.len();
+    if len < GROUP {
+        return None;
+    }
+    let head = &rows[r0.start..r0.start + GROUP];
+    if (0..GROUP).any(|k| head[k] != j + k) {
+        return None;
+    }
+    let tail = &rows[r0.start + GROUP..r0.end];
+    let mut starts = [r0.start; GROUP];
+    for k in 1..GROUP {
+        let rk = sym.col_range(j + k);
+        if rk.len() != len - k || rows[rk.start + GROUP - k..rk.end] != *tail {
+            return None;
+        }
+        if rows[rk.start..rk.start + GROUP - k] != head[k..] {
+            return None;
+        }
+        starts[k] = rk.start;
+    }
+    if tail.iter().any(|&i| i < j + GROUP) {
+        return None;
+    }
+    Some((starts, len - GROUP))
+}
+
+/// `y += (L + Lᵀ − diag) x` restricted to the stored columns `j0..j1`: rows `j0..j1` go to
+/// `own` (indexed from `j0`), rows `≥ j1` to `far` (indexed from `j1`; it must be long
+/// enough for the largest row of these columns).
+fn accumulate<const W: usize>(
+    a: SparseColMatRef<'_, usize, f64>,
+    xt: &[[f64; W]],
+    own: &mut [[f64; W]],
+    far: &mut [[f64; W]],
     j0: usize,
     j1: usize,
 ) {
     let sym = a.symbolic();
     let rows = sym.row_idx();
     let vals = a.val();
-    let mut yj = vec![0.0f64; b];
-    for j in j0..j1 {
-        let xj = &xt[j * b..(j + 1) * b];
-        yj.iter_mut().for_each(|v| *v = 0.0);
-        for p in sym.col_range(j) {
-            let i = rows[p];
-            let v = vals[p];
-            if i == j {
-                for c in 0..b {
-                    yj[c] += v * xj[c];
-                }
-            } else if i > j {
-                let xi = &xt[i * b..(i + 1) * b];
-                let yi = &mut y[i * b..(i + 1) * b];
-                for c in 0..b {
-                    yi[c] += v * xj[c];
-                    yj[c] += v * xi[c];
+    let mut j = j0;
+    while j < j1 {
+        if let Some((starts, n_tail)) = node_group(a, j, j1) {
+            let mut xg = [[0.0f64; W]; GROUP];
+            xg.copy_from_slice(&xt[j..j + GROUP]);
+            let mut yg = [[0.0f64; W]; GROUP];
+            // diagonal block: entry (j + r, j + k), r ≥ k, at starts[k] + r − k
+            for k in 0..GROUP {
+                axpy(&mut yg[k], vals[starts[k]], &xg[k]);
+                for r in k + 1..GROUP {
+                    let v = vals[starts[k] + r - k];
+                    let xk = xg[k];
+                    axpy(&mut yg[r], v, &xk);
+                    let xr = xg[r];
+                    axpy(&mut yg[k], v, &xr);
                 }
             }
+            // shared rows below the block
+            let tail_rows = &rows[starts[0] + GROUP..starts[0] + GROUP + n_tail];
+            let tv: [&[f64]; GROUP] = std::array::from_fn(|k| {
+                &vals[starts[k] + GROUP - k..starts[k] + GROUP - k + n_tail]
+            });
+            for (t, &i) in tail_rows.iter().enumerate() {
+                let xi = xt[i];
+                let mut acc = [0.0f64; W];
+                for k in 0..GROUP {
+                    let v = tv[k][t];
+                    axpy(&mut acc, v, &xg[k]);
+                    axpy(&mut yg[k], v, &xi);
+                }
+                let yi = if i < j1 {
+                    &mut own[i - j0]
+                } else {
+                    &mut far[i - j1]
+                };
+                add(yi, &acc);
+            }
+            for k in 0..GROUP {
+                add(&mut own[j + k - j0], &yg[k]);
+            }
+            j += GROUP;
+            continue;
         }
-        let yjj = &mut y[j * b..(j + 1) * b];
-        for c in 0..b {
-            yjj[c] += yj[c];
+        let xj = xt[j];
+        let mut yj = [0.0f64; W];
+        let range = sym.col_range(j);
+        for (&i, &v) in rows[range.clone()].iter().zip(&vals[range]) {
+            if i > j {
+                axpy(&mut yj, v, &xt[i]);
+                let yi = if i < j1 {
+                    &mut own[i - j0]
+                } else {
+                    &mut far[i - j1]
+                };
+                axpy(yi, v, &xj);
+            } else if i == j {
+                axpy(&mut yj, v, &xj);
+            }
         }
+        add(&mut own[j - j0], &yj);
+        j += 1;
     }
 }
