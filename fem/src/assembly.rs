@@ -310,13 +310,9 @@ impl Assembler {
         mass: Option<MassKind>,
     ) -> (Vec<f64>, Vec<f64>) {
         let nnz = self.nnz();
-        let mut vk = if stiffness {
-            vec![0.0f64; nnz]
-        } else {
-            Vec::new()
-        };
+        let mut vk = if stiffness { zeroed(nnz) } else { Vec::new() };
         let mut vm = if mass.is_some() {
-            vec![0.0f64; nnz]
+            zeroed(nnz)
         } else {
             Vec::new()
         };
@@ -412,6 +408,15 @@ impl Assembler {
         let (n, d) = self.dofs.describe(free);
         (model.mesh.node_tags[n as usize], d)
     }
+}
+
+/// `n` zeros, written (in parallel) rather than left to the allocator's untouched zero
+/// pages: the scatter's first `+=` on such a page would map the shared zero page and its
+/// first store fault again (two page faults per page instead of one).
+fn zeroed(n: usize) -> Vec<f64> {
+    let mut v = vec![0.0f64; n];
+    v.par_chunks_mut(1 << 16).for_each(|c| c.fill(0.0));
+    v
 }
 
 /// The lower triangle of `m`, column by column (`for j { for i in j.. }`), into `out`.

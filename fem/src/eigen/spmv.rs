@@ -21,6 +21,8 @@
 //! threads; it may differ from `Par::Seq` (one chunk) in the last bits, because the sums are
 //! grouped differently.
 
+use std::cell::RefCell;
+
 use faer::reborrow::ReborrowMut;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par};
@@ -101,16 +103,63 @@ pub fn sym_lower_mul(
 /// Rows per block of the row-major copies.
 const ROW_BLOCK: usize = 4096;
 
+thread_local! {
+    /// Row-major copies of `x` and `y` kept between products on this thread, so the
+    /// repeated products of an iteration reuse mapped memory instead of faulting in fresh
+    /// pages (`x`, `y` and the far rows of a parallel product; at most [`SCRATCH_MAX`] values
+    /// each).
+    static SCRATCH: RefCell<[Vec<f64>; 3]> = const { RefCell::new([Vec::new(), Vec::new(), Vec::new()]) };
+}
+
+/// Largest scratch array kept per thread (values).
+const SCRATCH_MAX: usize = 1 << 25;
+
 /// One panel of exactly `W` columns.
 fn panel<const W: usize>(
     a: SparseColMatRef<'_, usize, f64>,
     x: MatRef<'_, f64>,
-    mut out: MatMut<'_, f64>,
+    out: MatMut<'_, f64>,
     par: Par,
 ) {
+    let len = a.nrows() * W;
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut s) if len <= SCRATCH_MAX => {
+            let [xs, ys, fs] = &mut *s;
+            panel_in::<W>(a, x, out, par, xs, ys, fs)
+        }
+        // re-entered on this thread (a rayon worker running another product while it
+        // waits) or too large to keep: fresh buffers
+        _ => panel_in::<W>(
+            a,
+            x,
+            out,
+            par,
+            &mut Vec::new(),
+            &mut Vec::new(),
+            &mut Vec::new(),
+        ),
+    });
+}
+
+/// [`panel`] with the scratch vectors `xs`, `ys`, `fs` (any contents; resized here).
+fn panel_in<const W: usize>(
+    a: SparseColMatRef<'_, usize, f64>,
+    x: MatRef<'_, f64>,
+    mut out: MatMut<'_, f64>,
+    par: Par,
+    xs: &mut Vec<f64>,
+    ys: &mut Vec<f64>,
+    fs: &mut Vec<f64>,
+) {
     let n = a.nrows();
+    if xs.len() < n * W {
+        xs.resize(n * W, 0.0);
+    }
+    ys.clear();
+    ys.resize(n * W, 0.0);
+    let (xt, _) = xs[..n * W].as_chunks_mut::<W>();
+    let (y, _) = ys.as_chunks_mut::<W>();
     // Row-major copy of x, block of rows by block of rows (cache-friendly both ways).
-    let mut xt = vec![[0.0f64; W]; n];
     for (blk, rows) in xt.chunks_mut(ROW_BLOCK).enumerate() {
         let r0 = blk * ROW_BLOCK;
         for c in 0..W {
@@ -120,29 +169,38 @@ fn panel<const W: usize>(
             }
         }
     }
+    let xt: &[[f64; W]] = xt;
     let nnz = a.compute_nnz();
     // Whatever the thread count (even one), so the result depends only on `par`'s kind.
     let parallel = matches!(par, Par::Rayon(_)) && nnz * W >= PAR_WORK_THRESHOLD;
-    let mut y = vec![[0.0f64; W]; n];
     if parallel {
         let chunks = split_by_nnz(a, PAR_CHUNKS);
         let mut own: Vec<&mut [[f64; W]]> = Vec::with_capacity(chunks.len());
-        let mut rest = y.as_mut_slice();
+        let mut rest = &mut *y;
         for &(j0, j1) in &chunks {
             let (head, tail) = rest.split_at_mut(j1 - j0);
             own.push(head);
             rest = tail;
         }
-        let far: Vec<Vec<[f64; W]>> = chunks
+        // far rows j1..n of every chunk (a Gmsh numbering reaches most of them), carved
+        // from one zeroed scratch array
+        let far_len: Vec<usize> = chunks.iter().map(|&(_, j1)| n - j1).collect();
+        let total: usize = far_len.iter().sum();
+        fs.clear();
+        fs.resize(total * W, 0.0);
+        let (far_all, _) = fs.as_chunks_mut::<W>();
+        let mut far: Vec<&mut [[f64; W]]> = Vec::with_capacity(chunks.len());
+        let mut rest = far_all;
+        for &l in &far_len {
+            let (head, tail) = rest.split_at_mut(l);
+            far.push(head);
+            rest = tail;
+        }
+        chunks
             .par_iter()
             .zip(own.into_par_iter())
-            .map(|(&(j0, j1), own)| {
-                let rmax = max_row(a, j0, j1).max(j1);
-                let mut far = vec![[0.0f64; W]; rmax - j1];
-                accumulate::<W>(a, &xt, own, &mut far, j0, j1);
-                far
-            })
-            .collect();
+            .zip(far.par_iter_mut())
+            .for_each(|((&(j0, j1), own), far)| accumulate::<W>(a, xt, own, far, j0, j1));
         // y[j1_c ..] += far_c, in chunk order for every row.
         y.par_chunks_mut(ROW_BLOCK)
             .enumerate()
@@ -157,7 +215,7 @@ fn panel<const W: usize>(
                 }
             });
     } else {
-        accumulate::<W>(a, &xt, &mut y, &mut [], 0, n);
+        accumulate::<W>(a, xt, y, &mut [], 0, n);
     }
     for (blk, rows) in y.chunks(ROW_BLOCK).enumerate() {
         let r0 = blk * ROW_BLOCK;
@@ -182,15 +240,6 @@ fn axpy<const W: usize>(y: &mut [f64; W], v: f64, x: &[f64; W]) {
     for c in 0..W {
         y[c] += v * x[c];
     }
-}
-
-/// Largest stored row + 1 of columns `j0..j1` (0 if none).
-fn max_row(a: SparseColMatRef<'_, usize, f64>, j0: usize, j1: usize) -> usize {
-    let sym = a.symbolic();
-    let rows = sym.row_idx();
-    (j0..j1)
-        .flat_map(|j| rows[sym.col_range(j)].iter())
-        .fold(0, |m, &i| m.max(i + 1))
 }
 
 /// Splits the columns into `parts` contiguous ranges with about equal stored entries.
@@ -257,8 +306,7 @@ fn node_group(
 }
 
 /// `y += (L + Lᵀ − diag) x` restricted to the stored columns `j0..j1`: rows `j0..j1` go to
-/// `own` (indexed from `j0`), rows `≥ j1` to `far` (indexed from `j1`; it must be long
-/// enough for the largest row of these columns).
+/// `own` (indexed from `j0`), rows `≥ j1` to `far` (indexed from `j1`, length `n − j1`).
 fn accumulate<const W: usize>(
     a: SparseColMatRef<'_, usize, f64>,
     xt: &[[f64; W]],
