@@ -215,6 +215,51 @@ fn split<const N: usize, const D: usize, const H: usize>(
     (m, b)
 }
 
+/// The six centroid surface stresses (top σx, σy, τxy, then bottom) as a linear map of the
+/// global element DOFs, from the local membrane-force operator `n_op` (`N = n_op · d_m`,
+/// N/m) and moment operator `m_op` (`M = m_op · d_b`, N·m/m) over the split local DOFs:
+/// `σ_top,bottom = N/t ± 6 M/t²` ([`ShellStress::from_resultants`]), placed into the 6-DOF
+/// layout, then times `T = W R_blk` (links `W` from `heights`, if any, then the block
+/// rotation), applied block-wise as in [`frame::to_global`].
+fn surface_stress_operator<const N: usize, const D: usize, const H: usize>(
+    n_op: &SMatrix<f64, 3, H>,
+    m_op: &SMatrix<f64, 3, H>,
+    t: f64,
+    rot: &nalgebra::Matrix3<f64>,
+    heights: Option<&[f64]>,
+) -> SMatrix<f64, 6, D> {
+    let mut s = SMatrix::<f64, 6, D>::zeros();
+    for a in 0..N {
+        for c in 0..3 {
+            for r in 0..3 {
+                let nm = n_op[(r, 3 * a + c)] / t;
+                let mb = 6.0 * m_op[(r, 3 * a + c)] / (t * t);
+                s[(r, 6 * a + MEMBRANE[c])] = nm;
+                s[(3 + r, 6 * a + MEMBRANE[c])] = nm;
+                s[(r, 6 * a + BENDING[c])] = mb;
+                s[(3 + r, 6 * a + BENDING[c])] = -mb;
+            }
+        }
+    }
+    // S W: col(6i+4) −= hᵢ col(6i), col(6i+3) += hᵢ col(6i+1)
+    if let Some(h) = heights {
+        for (i, &hi) in h.iter().enumerate() {
+            let o = 6 * i;
+            for r in 0..6 {
+                s[(r, o + 4)] -= hi * s[(r, o)];
+                s[(r, o + 3)] += hi * s[(r, o + 1)];
+            }
+        }
+    }
+    // (S W) R_blk, one 3-column block at a time
+    let mut out = SMatrix::<f64, 6, D>::zeros();
+    for b in 0..D / 3 {
+        let blk = s.fixed_view::<6, 3>(0, 3 * b) * rot;
+        out.fixed_view_mut::<6, 3>(0, 3 * b).copy_from(&blk);
+    }
+    out
+}
+
 /// Four-node flat shell (Shell63-style): membrane with drilling and incompatible
 /// modes, Kirchhoff bending (DKT pair average by default, or DKQ), warping correction.
 #[derive(Debug, Clone)]
@@ -387,6 +432,39 @@ impl ShellQuad {
         self.stress_at(u, 0.0, 0.0)
     }
 
+    /// The centroid surface stresses as a linear map of the global element displacements:
+    /// `S` (6 × 24) with `S u` = (top σx, σy, τxy, bottom σx, σy, τxy) of
+    /// [`ShellQuad::stress_at_centroid`]`(u)` (Pa), built once (one membrane condensation,
+    /// one transformation) so that many displacement fields cost one small product each.
+    pub fn centroid_stress_operator(&self) -> SMatrix<f64, 6, 24> {
+        let xy = &self.geom.xy;
+        let (_, recovery) = self.membrane();
+        let p = membrane::quad_point(xy, &membrane::centre_jacobian(xy), 0.0, 0.0);
+        let n_op = self.section.membrane_rigidity() * (p.b + p.g * recovery);
+        let db = self.section.bending_rigidity();
+        let kappa = match self.options.quad_bending {
+            QuadBending::Dkq => {
+                let edges = plate::kirchhoff_edges(xy);
+                plate::dkq_point(xy, &edges, 0.0, 0.0).1
+            }
+            QuadBending::DktPairAverage => {
+                let (n, _, _) = quadrature::bilinear(0.0, 0.0);
+                let c = [
+                    (0..4).map(|i| n[i] * xy[i][0]).sum(),
+                    (0..4).map(|i| n[i] * xy[i][1]).sum(),
+                ];
+                plate::dkt_pair_average_curvature_operator(xy, c)
+            }
+        };
+        surface_stress_operator::<4, 24, 12>(
+            &n_op,
+            &(db * kappa),
+            self.section.thickness,
+            &self.geom.frame.rotation,
+            self.links(),
+        )
+    }
+
     /// Stress state evaluated at the four nodes (direct evaluation of the element
     /// fields at the corners, not averaged between elements).
     pub fn stress_at_nodes(&self, u: &Vector24) -> [ShellStress; 4] {
@@ -514,6 +592,24 @@ impl ShellTriangle {
     /// Stress state at the centroid.
     pub fn stress_at_centroid(&self, u: &Vector18) -> ShellStress {
         self.stress_at(u, [1.0 / 3.0; 3])
+    }
+
+    /// The centroid surface stresses as a linear map of the global element displacements:
+    /// `S` (6 × 18) with `S u` = (top σx, σy, τxy, bottom σx, σy, τxy) of
+    /// [`ShellTriangle::stress_at_centroid`]`(u)` (Pa).
+    pub fn centroid_stress_operator(&self) -> SMatrix<f64, 6, 18> {
+        let l = [1.0 / 3.0; 3];
+        let (bm, _) = membrane::tri_point(&self.geom.xy, &l);
+        let n_op = self.section.membrane_rigidity() * bm;
+        let edges = plate::kirchhoff_edges(&self.geom.xy);
+        let (_, b) = plate::dkt_point(&self.geom.xy, &edges, &l);
+        surface_stress_operator::<3, 18, 9>(
+            &n_op,
+            &(self.section.bending_rigidity() * b),
+            self.section.thickness,
+            &self.geom.frame.rotation,
+            None,
+        )
     }
 
     /// Stress state evaluated at the three nodes.

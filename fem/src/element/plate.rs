@@ -307,3 +307,47 @@ pub(crate) fn dkt_pair_average_curvature(
     }
     total * 0.5
 }
+
+/// [`dkt_pair_average_curvature`] as a matrix: `κ = B d` with `B` (3 × 12) over the quad's
+/// bending DOFs (the choice of triangles depends on the geometry and `p` only, so the
+/// curvature is linear in `d`).
+pub(crate) fn dkt_pair_average_curvature_operator(
+    xy: &[[f64; 2]; 4],
+    p: [f64; 2],
+) -> nalgebra::SMatrix<f64, 3, 12> {
+    let mut total = nalgebra::SMatrix::<f64, 3, 12>::zeros();
+    for split in &QUAD_SPLITS {
+        let mut sum = nalgebra::SMatrix::<f64, 3, 12>::zeros();
+        let mut count = 0usize;
+        let mut best: Option<(f64, nalgebra::SMatrix<f64, 3, 12>)> = None;
+        for tri in split {
+            let txy = [xy[tri[0]], xy[tri[1]], xy[tri[2]]];
+            let (g, _) = tri_gradients(&txy);
+            let mut l = [0.0; 3];
+            for i in 0..3 {
+                l[i] =
+                    g[i][0] * (p[0] - txy[(i + 1) % 3][0]) + g[i][1] * (p[1] - txy[(i + 1) % 3][1]);
+            }
+            let edges = kirchhoff_edges(&txy);
+            let (_, b) = dkt_point(&txy, &edges, &l);
+            let mut bq = nalgebra::SMatrix::<f64, 3, 12>::zeros();
+            for r in 0..9 {
+                bq.set_column(3 * tri[r / 3] + r % 3, &b.column(r));
+            }
+            let min_l = l.iter().fold(f64::INFINITY, |a, &v| a.min(v));
+            if min_l >= -1e-9 {
+                sum += bq;
+                count += 1;
+            }
+            if best.as_ref().is_none_or(|(m, _)| min_l > *m) {
+                best = Some((min_l, bq));
+            }
+        }
+        total += if count > 0 {
+            sum / count as f64
+        } else {
+            best.map(|(_, k)| k).unwrap_or_default()
+        };
+    }
+    total * 0.5
+}

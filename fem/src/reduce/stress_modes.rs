@@ -79,10 +79,12 @@ pub fn element_stress(model: &ShellModel, k: usize, u: &[f64]) -> ShellStress {
 }
 
 /// The stored components as a linear map of each element's DOFs: `S_e` (6 × `nd`, column `d`
-/// the components for the unit displacement of element DOF `d`), by `nd` evaluations of
-/// [`element_stress`] (the centroid stresses are linear in the displacements). Built once per
-/// model (it does not depend on the shapes, so a reduction builds it while the eigen-solver
-/// runs) and applied to any number of shapes by [`StressOperators::apply`].
+/// the components for the unit displacement of element DOF `d`), from the elements'
+/// [`centroid_stress_operator`](crate::element::ShellQuad::centroid_stress_operator) (the
+/// centroid stresses are linear in the displacements: one membrane condensation and one
+/// transformation per element). Built once per model (it does not depend on the shapes, so a
+/// reduction builds it while the eigen-solver runs) and applied to any number of shapes by
+/// [`StressOperators::apply`].
 #[derive(Debug, Clone)]
 pub struct StressOperators {
     /// Per element: offset of its `nd · 6` values in `values`.
@@ -90,6 +92,9 @@ pub struct StressOperators {
     /// `S_e` column by column (DOF `d`: the 6 components).
     values: Vec<f64>,
 }
+
+/// Elements per parallel task of [`StressOperators`].
+const CHUNK: usize = 512;
 
 impl StressOperators {
     /// Build `S_e` for every shell element of `model` (in parallel).
@@ -101,9 +106,8 @@ impl StressOperators {
             offsets.push(offsets[k] + 6 * model.element_nodes(k).len() * STRESS_COMPONENTS);
         }
         let mut values = vec![0.0f64; offsets[ne]];
-        const CHUNK: usize = 256;
         // chunks of whole elements
-        let mut parts: Vec<(usize, &mut [f64])> = Vec::new();
+        let mut parts: Vec<(usize, &mut [f64])> = Vec::with_capacity(ne.div_ceil(CHUNK));
         let mut rest = values.as_mut_slice();
         for c in 0..ne.div_ceil(CHUNK) {
             let (k0, k1) = (c * CHUNK, ((c + 1) * CHUNK).min(ne));
@@ -115,54 +119,100 @@ impl StressOperators {
             let mut pos = 0;
             let mut k = k0;
             while pos < out.len() {
-                let nd = 6 * model.element_nodes(k).len();
-                let mut unit = SVector::<f64, 24>::zeros();
-                for d in 0..nd {
-                    unit[d] = 1.0;
-                    let s = match &model.elements[k] {
-                        ShellElement::Quad(q) => q.stress_at_centroid(&unit),
-                        ShellElement::Triangle(t) => {
-                            t.stress_at_centroid(&SVector::<f64, 18>::from_fn(|i, _| unit[i]))
-                        }
-                    };
-                    unit[d] = 0.0;
-                    out[pos..pos + STRESS_COMPONENTS].copy_from_slice(&components(&s));
-                    pos += STRESS_COMPONENTS;
-                }
+                let len = match &model.elements[k] {
+                    ShellElement::Quad(q) => {
+                        let s = q.centroid_stress_operator();
+                        out[pos..pos + s.len()].copy_from_slice(s.as_slice());
+                        s.len()
+                    }
+                    ShellElement::Triangle(t) => {
+                        let s = t.centroid_stress_operator();
+                        out[pos..pos + s.len()].copy_from_slice(s.as_slice());
+                        s.len()
+                    }
+                };
+                pos += len;
                 k += 1;
             }
         });
         StressOperators { offsets, values }
     }
 
+    /// `S_e` of element `k` (6 × `nd`, column-major: DOF `d`'s six components at
+    /// `6 d .. 6 d + 6`).
+    pub fn element(&self, k: usize) -> &[f64] {
+        &self.values[self.offsets[k]..self.offsets[k + 1]]
+    }
+
     /// Stress modes of the full-DOF shapes `shapes` (`6 · nodes × modes`):
     /// `σ_e,i = S_e u_e,i` for every element and shape.
+    ///
+    /// Element-parallel: each task takes a run of elements, gathers their DOFs of all shapes
+    /// once into a scratch block (no allocation per element) and writes the disjoint runs of
+    /// every mode's values; each value is one sum in DOF order, so the result does not
+    /// depend on the threads.
     pub fn apply(&self, model: &ShellModel, shapes: MatRef<'_, f64>) -> StressModes {
         let ne = model.elements.len();
         let nm = shapes.ncols();
+        let owned;
+        let shapes = if shapes.row_stride() == 1 {
+            shapes
+        } else {
+            owned = shapes.to_owned();
+            owned.as_ref()
+        };
         let mut values = vec![0.0f32; nm * ne * STRESS_COMPONENTS];
-        values
-            .par_chunks_mut(ne * STRESS_COMPONENTS)
-            .enumerate()
-            .for_each(|(i, out)| {
-                let col = shapes.col(i);
-                for (k, o) in out.chunks_exact_mut(STRESS_COMPONENTS).enumerate() {
-                    let nodes = model.element_nodes(k);
-                    let op = &self.values[self.offsets[k]..self.offsets[k + 1]];
+        let n_chunks = ne.div_ceil(CHUNK);
+        // tasks[c][i]: the values of mode i for the elements of chunk c
+        let mut tasks: Vec<Vec<&mut [f32]>> =
+            (0..n_chunks).map(|_| Vec::with_capacity(nm)).collect();
+        if ne > 0 {
+            for mode in values.chunks_mut(ne * STRESS_COMPONENTS) {
+                for (c, part) in mode.chunks_mut(CHUNK * STRESS_COMPONENTS).enumerate() {
+                    tasks[c].push(part);
+                }
+            }
+        }
+        let cols: Vec<&[f64]> = (0..nm)
+            .map(|i| {
+                shapes
+                    .col(i)
+                    .try_as_col_major()
+                    .expect("shape columns are contiguous")
+                    .as_slice()
+            })
+            .collect();
+        tasks.into_par_iter().enumerate().for_each(|(c, mut outs)| {
+            let mut u = vec![0.0f64; 24 * nm];
+            for k in c * CHUNK..((c + 1) * CHUNK).min(ne) {
+                let nodes = model.element_nodes(k);
+                let nd = 6 * nodes.len();
+                // gather: u[i · nd + d] = DOF d of shape i
+                for (i, col) in cols.iter().enumerate() {
+                    let ui = &mut u[i * nd..(i + 1) * nd];
+                    for (a, &n) in nodes.iter().enumerate() {
+                        ui[6 * a..6 * a + 6]
+                            .copy_from_slice(&col[6 * n as usize..6 * n as usize + 6]);
+                    }
+                }
+                let op = self.element(k);
+                let o = (k - c * CHUNK) * STRESS_COMPONENTS;
+                for (i, out) in outs.iter_mut().enumerate() {
                     let mut acc = [0.0f64; STRESS_COMPONENTS];
-                    for (d, sd) in op.chunks_exact(STRESS_COMPONENTS).enumerate() {
-                        let u = col[6 * nodes[d / 6] as usize + d % 6];
-                        if u != 0.0 {
-                            for (a, s) in acc.iter_mut().zip(sd) {
-                                *a += s * u;
-                            }
+                    for (sd, &ud) in op
+                        .chunks_exact(STRESS_COMPONENTS)
+                        .zip(&u[i * nd..(i + 1) * nd])
+                    {
+                        for (a, s) in acc.iter_mut().zip(sd) {
+                            *a += s * ud;
                         }
                     }
-                    for (o, a) in o.iter_mut().zip(acc) {
+                    for (o, a) in out[o..o + STRESS_COMPONENTS].iter_mut().zip(acc) {
                         *o = a as f32;
                     }
                 }
-            });
+            }
+        });
         StressModes {
             element_tags: element_tags(model),
             n_modes: nm,
@@ -179,37 +229,9 @@ fn element_tags(model: &ShellModel) -> Vec<u64> {
         .collect()
 }
 
-/// Stress modes of the full-DOF shapes `shapes` (`6 · nodes × modes`).
-///
-/// With more modes than element DOFs (24 for a quad), each element's linear map `S_e` is
-/// built once from unit displacements and applied to every mode ([`StressOperators`]), so
-/// the element kernel runs 24 times per element instead of once per mode; otherwise the
-/// modes are evaluated directly. Both give the same stresses to round-off.
+/// Stress modes of the full-DOF shapes `shapes` (`6 · nodes × modes`): each element's
+/// linear map `S_e` ([`StressOperators`]) built once and applied to every mode; the same
+/// stresses as [`element_stress`] per mode to round-off.
 pub fn stress_modes(model: &ShellModel, shapes: MatRef<'_, f64>) -> StressModes {
-    let ne = model.elements.len();
-    let nm = shapes.ncols();
-    if nm > 24 {
-        return StressOperators::new(model).apply(model, shapes);
-    }
-    let mut values = vec![0.0f32; nm * ne * STRESS_COMPONENTS];
-    values
-        .par_chunks_mut(ne * STRESS_COMPONENTS)
-        .enumerate()
-        .for_each(|(i, out)| {
-            let u: Vec<f64> = shapes.col(i).iter().copied().collect();
-            for k in 0..ne {
-                let c = components(&element_stress(model, k, &u));
-                for (o, v) in out[k * STRESS_COMPONENTS..(k + 1) * STRESS_COMPONENTS]
-                    .iter_mut()
-                    .zip(c)
-                {
-                    *o = v as f32;
-                }
-            }
-        });
-    StressModes {
-        element_tags: element_tags(model),
-        n_modes: nm,
-        values,
-    }
+    StressOperators::new(model).apply(model, shapes)
 }
