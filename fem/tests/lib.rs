@@ -13,4 +13,5 @@ mod msh;
 mod nested;
 mod plate_benchmarks;
 mod reduce;
+mod reduce_projection;
 mod stress_operators;

@@ -10,6 +10,18 @@
 //! T = [I 0; Ψ Φ],  K̂ = TᵀKT,  M̂ = TᵀMT
 //! ```
 //!
+//! `K̂` is formed from the block identities of `TᵀKT` (Craig & Kurdila §18.4): with
+//! `K_ii Ψ = −K_ib` and `ΦᵀK_iiΦ = Λ`,
+//!
+//! ```text
+//! K̂ = [K_bb + K_bi Ψ   0;  0   Λ]      (the interface Schur complement, the fixed-interface ω²)
+//! ```
+//!
+//! so only `M̂ = TᵀMT` needs a product with a full matrix (one sparse-times-block product
+//! `M T`, then one GEMM `Tᵀ(MT)`). In floating point the two forms differ by the solvers'
+//! residuals only (the constraint solve's round-off, the Lanczos residual); the Schur
+//! complement keeps a static interface load exact.
+//!
 //! Then, as an MNF is orthonormalised, the small pencil `K̂ q = ω² M̂ q` is solved densely
 //! (spectral transformation with a small negative shift σ, so rigid-body modes of a free body
 //! are allowed: `K̂ − σM̂ = LLᵀ`, `L⁻¹M̂L⁻ᵀ z = θ z`, `ω² = σ + 1/θ`, `q = L⁻ᵀz/√θ`) and the
@@ -54,7 +66,7 @@ pub struct CraigBampton {
     pub fixed_interface_eigenvalues: Vec<f64>,
     /// `T` (new DOFs × N), columns: constraint modes then fixed-interface modes.
     pub t: Mat<f64>,
-    /// `K̂ = TᵀKT` (N × N).
+    /// `K̂ = TᵀKT` (N × N), from its block identities (module docs).
     pub k_hat: Mat<f64>,
     /// `M̂ = TᵀMT` (N × N).
     pub m_hat: Mat<f64>,
@@ -268,6 +280,25 @@ where
     timing.factor_s = tt.elapsed().as_secs_f64();
     let tt = Instant::now();
     f0.solve_in_place(psi.as_mut(), params.par);
+    // K̂_cc = K_bb + K_bi Ψ, the interface Schur complement (K_ib is not kept).
+    let k_cc = {
+        let s = sys.k.symbolic();
+        let mut k_cc = kib.transpose() * &psi;
+        drop(kib);
+        for (kc, &c) in b.iter().enumerate() {
+            for p in s.col_range(c) {
+                let kr = pos_b[s.row_idx()[p]];
+                if kr != usize::MAX {
+                    let v = sys.k.val()[p];
+                    k_cc[(kr, kc)] += v;
+                    if kr != kc {
+                        k_cc[(kc, kr)] += v;
+                    }
+                }
+            }
+        }
+        Mat::from_fn(nb, nb, |i, j| 0.5 * (k_cc[(i, j)] + k_cc[(j, i)]))
+    };
     timing.constraint_solve_s = tt.elapsed().as_secs_f64();
     let tt = Instant::now();
     // Fixed-interface modes.
@@ -301,22 +332,26 @@ where
         let tp = Instant::now();
         let nm = phi.ncols();
         let nn = nb + nm;
+        // column by column: each scatters one interior column through `interior`
         let mut t = Mat::<f64>::zeros(n, nn);
-        for (k, &d) in b.iter().enumerate() {
-            t[(d, k)] = 1.0;
-        }
-        for (i, &d) in interior.iter().enumerate() {
-            for k in 0..nb {
-                t[(d, k)] = psi[(i, k)];
+        for k in 0..nn {
+            let src = if k < nb { psi.col(k) } else { phi.col(k - nb) };
+            let mut dst = t.col_mut(k);
+            for (i, &d) in interior.iter().enumerate() {
+                dst[d] = src[i];
             }
-            for j in 0..nm {
-                t[(d, nb + j)] = phi[(i, j)];
+            if k < nb {
+                dst[b[k]] = 1.0;
             }
         }
-        let (k_hat, m_hat) = rayon::join(
-            || dense_sym_product(&sys.k, t.as_ref(), params.par),
-            || dense_sym_product(&sys.m, t.as_ref(), params.par),
-        );
+        // K̂ = TᵀKT by its block identities (see the module docs): only M̂ needs a product
+        // with the full matrix.
+        let mut k_hat = Mat::<f64>::zeros(nn, nn);
+        k_hat.as_mut().submatrix_mut(0, 0, nb, nb).copy_from(&k_cc);
+        for (j, &l) in lambda.iter().enumerate() {
+            k_hat[(nb + j, nb + j)] = l;
+        }
+        let m_hat = dense_sym_product(&sys.m, t.as_ref(), params.par);
         let (q, eigenvalues, n_rigid) = orthonormalise(&k_hat, &m_hat, params.rigid_tolerance)?;
         let cb = CraigBampton {
             n_boundary: nb,
@@ -476,25 +511,52 @@ fn mass_properties(
         let p = model.mesh.nodes[n as usize];
         rigid_body_influence(&[[p.x, p.y, p.z]], [0.0; 3])
     };
+    // The rigid-body influence of a node at x about the origin, rows ux..rz, columns the
+    // rigid motions (translations, rotations): [I −[x]×; 0 I] (as `rigid_body_influence`).
+    fn rigid_rows(x: &nalgebra::Point3<f64>) -> nalgebra::SMatrix<f64, 6, 6> {
+        let mut r = nalgebra::SMatrix::<f64, 6, 6>::identity();
+        // u = t + θ × x:  ux: θy z − θz y;  uy: θz x − θx z;  uz: θx y − θy x
+        r[(0, 4)] = x.z;
+        r[(0, 5)] = -x.y;
+        r[(1, 3)] = -x.z;
+        r[(1, 5)] = x.x;
+        r[(2, 3)] = x.y;
+        r[(2, 4)] = -x.x;
+        r
+    }
     // R_eᵀ M_e R_e for an element matrix over `nodes` (6 DOFs each).
     fn rmr_of<const D: usize>(
         me: &nalgebra::SMatrix<f64, D, D>,
-        r: &[Mat<f64>],
+        nodes: &[u32],
+        model: &ShellModel,
     ) -> nalgebra::SMatrix<f64, 6, 6> {
-        let re = nalgebra::SMatrix::<f64, D, 6>::from_fn(|i, j| r[i / 6][(i % 6, j)]);
-        re.transpose() * me * re
+        let mut re = nalgebra::SMatrix::<f64, D, 6>::zeros();
+        for (a, &n) in nodes.iter().enumerate() {
+            re.fixed_view_mut::<6, 6>(6 * a, 0)
+                .copy_from(&rigid_rows(&model.mesh.nodes[n as usize]));
+        }
+        re.transpose() * (me * re)
     }
+    // Fixed chunks summed in order: the result does not depend on the threads.
+    const CHUNK: usize = 1024;
     let ne = model.elements.len();
-    let shells = (0..ne)
+    let partial: Vec<nalgebra::SMatrix<f64, 6, 6>> = (0..ne.div_ceil(CHUNK))
         .into_par_iter()
-        .fold(nalgebra::SMatrix::<f64, 6, 6>::zeros, |acc, k| {
-            let r: Vec<Mat<f64>> = model.element_nodes(k).iter().map(|&n| node_r(n)).collect();
-            acc + match &model.elements[k] {
-                ShellElement::Quad(q) => rmr_of(&q.mass(mass), &r),
-                ShellElement::Triangle(t) => rmr_of(&t.mass(mass), &r),
+        .map(|c| {
+            let mut acc = nalgebra::SMatrix::<f64, 6, 6>::zeros();
+            for k in c * CHUNK..((c + 1) * CHUNK).min(ne) {
+                let nodes = model.element_nodes(k);
+                acc += match &model.elements[k] {
+                    ShellElement::Quad(q) => rmr_of(&q.mass(mass), nodes, model),
+                    ShellElement::Triangle(t) => rmr_of(&t.mass(mass), nodes, model),
+                };
             }
+            acc
         })
-        .reduce(nalgebra::SMatrix::<f64, 6, 6>::zeros, |a, b| a + b);
+        .collect();
+    let shells = partial
+        .iter()
+        .fold(nalgebra::SMatrix::<f64, 6, 6>::zeros(), |a, b| a + b);
     let mut rmr = Mat::from_fn(6, 6, |i, j| shells[(i, j)]);
     let mut add_point = |rp: Mat<f64>, mm: nalgebra::SMatrix<f64, 6, 6>| {
         let mp = Mat::from_fn(6, 6, |i, j| mm[(i, j)]);

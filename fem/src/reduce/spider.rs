@@ -275,6 +275,9 @@ impl InterfaceSystem {
         a: &SparseColMat<usize, f64>,
         extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
     ) -> SparseColMat<usize, f64> {
+        if let Some(t) = self.transform_identity(a, extra) {
+            return t;
+        }
         let s = a.symbolic();
         let mut trip = Vec::with_capacity(a.compute_nnz() + 36 * extra.len());
         let (mut ri, mut rj) = (Vec::with_capacity(3), Vec::with_capacity(3));
@@ -307,6 +310,42 @@ impl InterfaceSystem {
         }
         SparseColMat::try_new_from_triplets(self.n, self.n, &trip)
             .expect("indices are within the new numbering")
+    }
+
+    /// [`Self::transform`] when there is no spider (no slave DOF): `T` is the identity, so
+    /// `Tᵀ A T = A` with the 6×6 blocks added in place, without a triplet sort; `None` if
+    /// there are slaves or a block entry is not in the pattern of `A`.
+    fn transform_identity(
+        &self,
+        a: &SparseColMat<usize, f64>,
+        extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
+    ) -> Option<SparseColMat<usize, f64>> {
+        if self.n != a.ncols()
+            || self
+                .new_of_free
+                .iter()
+                .enumerate()
+                .any(|(i, &k)| k as usize != i)
+        {
+            return None;
+        }
+        let mut out = a.clone();
+        for (b, mm) in extra {
+            for c in 0..6 {
+                let col = b + c;
+                let range = out.symbolic().col_range(col);
+                let rows = &out.symbolic().row_idx()[range.clone()];
+                let mut pos = [0usize; 6];
+                for r in c..6 {
+                    pos[r] = range.start + rows.binary_search(&(b + r)).ok()?;
+                }
+                let vals = out.val_mut();
+                for r in c..6 {
+                    vals[pos[r]] += mm[(r, c)];
+                }
+            }
+        }
+        Some(out)
     }
 
     /// The new DOF indices of the interface points (6 per point, in point order).
