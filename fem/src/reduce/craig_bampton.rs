@@ -138,11 +138,29 @@ pub struct ReduceInfo {
     pub eigen: EigenInfo,
 }
 
+/// Columns of `T` per sparse-times-block product in [`dense_sym_product`]: the product's
+/// row-major copies of the block and its result stay at `n × 16` values instead of `n × N`.
+const PRODUCT_BLOCK: usize = 16;
+
+/// `TᵀAT` (symmetrised) for `A` stored as its lower triangle: `A T` one block of
+/// [`PRODUCT_BLOCK`] columns at a time, each followed by one GEMM `Tᵀ(A T_block)`.
 fn dense_sym_product(a: &SparseColMat<usize, f64>, t: MatRef<'_, f64>, par: faer::Par) -> Mat<f64> {
-    let mut at = Mat::zeros(t.nrows(), t.ncols());
-    sym_lower_matmat(a.as_ref(), t, at.as_mut(), par);
-    let p = t.transpose() * &at;
-    Mat::from_fn(p.nrows(), p.ncols(), |i, j| 0.5 * (p[(i, j)] + p[(j, i)]))
+    let nn = t.ncols();
+    let mut p = Mat::<f64>::zeros(nn, nn);
+    let mut at = Mat::<f64>::zeros(t.nrows(), PRODUCT_BLOCK.min(nn));
+    for j0 in (0..nn).step_by(PRODUCT_BLOCK) {
+        let w = PRODUCT_BLOCK.min(nn - j0);
+        sym_lower_matmat(
+            a.as_ref(),
+            t.subcols(j0, w),
+            at.as_mut().subcols_mut(0, w),
+            par,
+        );
+        p.as_mut()
+            .subcols_mut(j0, w)
+            .copy_from(t.transpose() * at.as_ref().subcols(0, w));
+    }
+    Mat::from_fn(nn, nn, |i, j| 0.5 * (p[(i, j)] + p[(j, i)]))
 }
 
 /// Reduce the interface system: constraint modes, fixed-interface modes, projection and

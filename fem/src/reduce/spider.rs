@@ -275,9 +275,16 @@ impl InterfaceSystem {
         a: &SparseColMat<usize, f64>,
         extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
     ) -> SparseColMat<usize, f64> {
-        if let Some(t) = self.transform_identity(a, extra) {
-            return t;
-        }
+        self.transform_identity(a, extra)
+            .unwrap_or_else(|| self.transform_triplets(a, extra))
+    }
+
+    /// [`Self::transform`] in general, by triplets.
+    fn transform_triplets(
+        &self,
+        a: &SparseColMat<usize, f64>,
+        extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
+    ) -> SparseColMat<usize, f64> {
         let s = a.symbolic();
         let mut trip = Vec::with_capacity(a.compute_nnz() + 36 * extra.len());
         let (mut ri, mut rj) = (Vec::with_capacity(3), Vec::with_capacity(3));
@@ -336,12 +343,12 @@ impl InterfaceSystem {
                 let range = out.symbolic().col_range(col);
                 let rows = &out.symbolic().row_idx()[range.clone()];
                 let mut pos = [0usize; 6];
-                for r in c..6 {
-                    pos[r] = range.start + rows.binary_search(&(b + r)).ok()?;
+                for (r, p) in pos.iter_mut().enumerate().skip(c) {
+                    *p = range.start + rows.binary_search(&(b + r)).ok()?;
                 }
                 let vals = out.val_mut();
-                for r in c..6 {
-                    vals[pos[r]] += mm[(r, c)];
+                for (r, &p) in pos.iter().enumerate().skip(c) {
+                    vals[p] += mm[(r, c)];
                 }
             }
         }
@@ -386,5 +393,65 @@ impl InterfaceSystem {
             return self.assembler.describe(model, f);
         }
         (0, "master")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::element::{Material, PointMass, ShellSection};
+    use crate::model::ShellModelBuilder;
+
+    /// Without spiders the in-place path equals the general triplet path (same sums, so to
+    /// round-off of the largest entry), and it is the one taken.
+    #[test]
+    fn identity_transform_equals_triplet_transform() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
+        let (mesh, _) = crate::io::msh::read_msh(&path).unwrap();
+        let model =
+            ShellModelBuilder::new(mesh, ShellSection::new(1e-3, Material::steel_reference()))
+                .build()
+                .unwrap();
+        let mass = PointMass::diagonal(2e-3, [3e-6, 4e-6, 5e-6]).unwrap();
+        let pts: Vec<InterfacePoint> = ["spring_top_left", "damper_bottom_right"]
+            .iter()
+            .map(|g| InterfacePoint::node(g).with_mass(mass))
+            .collect();
+        let feet = vec![Fix::parse("feet").unwrap()];
+        let sys = InterfaceSystem::new(&model, &pts, &feet, MassKind::Consistent).unwrap();
+        let m0 = sys
+            .assembler
+            .assemble(&model, Operator::Mass(MassKind::Consistent));
+        let extra: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> = sys
+            .boundary_start
+            .iter()
+            .map(|&b| (b, mass.mass_matrix()))
+            .collect();
+        let fast = sys
+            .transform_identity(&m0, &extra)
+            .expect("no spider: identity path");
+        let slow = sys.transform_triplets(&m0, &extra);
+        // same pattern (that of the assembled matrix), same values
+        let (fs, ss) = (fast.symbolic(), slow.symbolic());
+        assert_eq!(fs.col_ptr(), ss.col_ptr());
+        assert_eq!(fs.row_idx(), ss.row_idx());
+        let scale = slow.val().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let err = fast
+            .val()
+            .iter()
+            .zip(slow.val())
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(err <= 1e-15 * scale, "{err:e} of {scale:e}");
+        let added = fast
+            .val()
+            .iter()
+            .zip(m0.val())
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(
+            added >= 0.5 * 2e-3,
+            "the point masses were added: {added:e}"
+        );
+        assert_eq!(sys.m.val(), fast.val());
     }
 }
