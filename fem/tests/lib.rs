@@ -15,3 +15,5 @@ mod msh;
 mod nested;
 mod plate_benchmarks;
 mod reduce;
+mod reduce_projection;
+mod stress_operators;
