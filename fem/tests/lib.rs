@@ -11,5 +11,6 @@ mod element_shells;
 mod modal;
 mod msh;
 mod nested;
+mod ordering;
 mod plate_benchmarks;
 mod reduce;

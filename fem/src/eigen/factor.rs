@@ -31,7 +31,9 @@ use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, IntranodeLbltRef, LdltRef, LltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
 };
-use faer::sparse::{Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use faer::sparse::{
+    Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef,
+};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::EigenError;
@@ -161,68 +163,86 @@ impl ShiftedSymbolic {
     ) -> Result<Self, EigenError> {
         let t0 = Instant::now();
         let n = check_pencil(k, m)?;
-        let mut pairs = Vec::with_capacity(k.compute_nnz() + m.compute_nnz());
-        lower_pairs(k, &mut pairs);
-        let nnz_k = pairs.len();
-        lower_pairs(m, &mut pairs);
-        let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
-            .map_err(|e| EigenError::Factorization(format!("pattern of K − σM: {e:?}")))?;
-        let mut inv = Vec::new();
-        // faer 0.24's supernodal path mishandles `SymmetricOrdering::Identity` with a lower
-        // triangle (index panic in the numeric phase), so the identity goes in as a custom order.
-        let ident;
-        let ordering = match ordering {
-            Ordering::Identity => {
-                ident = Ordering::Custom((0..n).collect());
-                &ident
-            }
-            Ordering::SupervariableAmd => {
-                ident = Ordering::Custom(super::ordering::supervariable_amd(pattern.as_ref())?);
-                &ident
-            }
-            Ordering::NestedDissection => {
-                ident = Ordering::Custom(super::nested::nested_dissection(pattern.as_ref())?);
-                &ident
-            }
-            o => o,
-        };
-        let fwd_custom = match ordering {
-            Ordering::Custom(fwd) => {
-                if fwd.len() != n {
-                    return Err(EigenError::InvalidParameter {
-                        name: "ordering",
-                        reason: format!(
-                            "custom permutation has length {}, expected {n}",
-                            fwd.len()
-                        ),
-                    });
-                }
-                inv = vec![usize::MAX; n];
-                for (i, &f) in fwd.iter().enumerate() {
-                    if f >= n || inv[f] != usize::MAX {
-                        return Err(EigenError::InvalidParameter {
-                            name: "ordering",
-                            reason: format!(
-                                "custom permutation is not a permutation of 0..{n} (entry {i} = {f})"
-                            ),
-                        });
-                    }
-                    inv[f] = i;
-                }
-                Some(fwd.as_slice())
-            }
-            _ => None,
-        };
-        let ord = match (ordering, fwd_custom) {
-            (_, Some(fwd)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, &inv, n)),
-            _ => SymmetricOrdering::Amd,
-        };
+        let nnz_k = k.compute_nnz();
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, ord, params)
-            .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky: {e:?}")))?;
+        let symbolic_of = |pattern: SymbolicSparseColMatRef<'_, usize>,
+                           fwd: Option<&[usize]>|
+         -> Result<SymbolicCholesky<usize>, EigenError> {
+            let inv;
+            let ord = match fwd {
+                Some(fwd) => {
+                    if fwd.len() != n {
+                        return Err(EigenError::InvalidParameter {
+                            name: "ordering",
+                            reason: format!(
+                                "custom permutation has length {}, expected {n}",
+                                fwd.len()
+                            ),
+                        });
+                    }
+                    let mut p = vec![usize::MAX; n];
+                    for (i, &f) in fwd.iter().enumerate() {
+                        if f >= n || p[f] != usize::MAX {
+                            return Err(EigenError::InvalidParameter {
+                                name: "ordering",
+                                reason: format!(
+                                    "custom permutation is not a permutation of 0..{n} (entry {i} = {f})"
+                                ),
+                            });
+                        }
+                        p[f] = i;
+                    }
+                    inv = p;
+                    SymmetricOrdering::Custom(PermRef::new_checked(fwd, &inv, n))
+                }
+                None => SymmetricOrdering::Amd,
+            };
+            factorize_symbolic_cholesky(pattern, Side::Lower, ord, params)
+                .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky: {e:?}")))
+        };
+        // Two independent halves, computed concurrently: (1) the pattern with its argsort
+        // (faer's per-column sort of all entries of K and M, for `assemble`); (2) the union
+        // pattern merged column by column, the ordering on it and faer's symbolic Cholesky.
+        let (built, analysed) = rayon::join(
+            || {
+                let mut pairs = Vec::with_capacity(nnz_k + m.compute_nnz());
+                lower_pairs(k, &mut pairs);
+                lower_pairs(m, &mut pairs);
+                SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+            },
+            || {
+                let union = super::ordering::union_pattern(k.symbolic(), m.symbolic());
+                // faer 0.24's supernodal path mishandles `SymmetricOrdering::Identity` with a
+                // lower triangle (index panic in the numeric phase), so the identity goes in as
+                // a custom order.
+                let fwd = match ordering {
+                    Ordering::Amd => None,
+                    Ordering::Identity => Some((0..n).collect()),
+                    Ordering::SupervariableAmd => {
+                        Some(super::ordering::supervariable_amd(union.as_ref())?)
+                    }
+                    Ordering::NestedDissection => {
+                        Some(super::nested::nested_dissection(union.as_ref())?)
+                    }
+                    Ordering::Custom(fwd) => Some(fwd.clone()),
+                };
+                let symbolic = symbolic_of(union.as_ref(), fwd.as_deref())?;
+                Ok::<_, EigenError>((union, fwd, symbolic))
+            },
+        );
+        let (pattern, argsort) =
+            built.map_err(|e| EigenError::Factorization(format!("pattern of K − σM: {e:?}")))?;
+        let (union, fwd, mut symbolic) = analysed?;
+        // the merged union is faer's pattern (both sorted and duplicate-free); should they ever
+        // differ, the analysis is redone on faer's
+        let same = union.col_ptr() == pattern.col_ptr() && union.row_idx() == pattern.row_idx();
+        drop(union);
+        if !same {
+            symbolic = symbolic_of(pattern.as_ref(), fwd.as_deref())?;
+        }
         let perm_fwd = match symbolic.perm() {
             Some(p) => p.arrays().0.to_vec(),
             None => (0..n).collect(),

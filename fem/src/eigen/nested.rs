@@ -26,7 +26,7 @@
 //! the brief was not tried.
 //!
 //! The graph is the quotient graph of consecutive indistinguishable DOFs
-//! ([`consecutive_supervariables`]): each shell node (6 DOFs) is one vertex, and the node order
+//! ([`consecutive_supervariables`](super::ordering::consecutive_supervariables)): each shell node (6 DOFs) is one vertex, and the node order
 //! is expanded to DOFs keeping every node's DOFs together.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -35,7 +35,7 @@ use faer::sparse::{SymbolicSparseColMat, SymbolicSparseColMatRef};
 use rayon::prelude::*;
 
 use super::EigenError;
-use super::ordering::consecutive_supervariables;
+use super::ordering::supervariables_and_graph;
 
 /// Parts with at most this many nodes are ordered by AMD instead of being bisected.
 pub const LEAF_NODES: usize = 8;
@@ -43,6 +43,8 @@ pub const LEAF_NODES: usize = 8;
 pub const MIN_BALANCE: f64 = 0.2;
 /// Number of start nodes of the pseudo-peripheral search tried per bisection.
 pub const STARTS: usize = 12;
+/// Most BFS sweeps of the pseudo-peripheral search after the first.
+const PP_SWEEPS: usize = 8;
 /// Passes of the greedy separator refinement.
 pub const REFINE_PASSES: usize = 8;
 /// Parts smaller than this are split without spawning rayon tasks.
@@ -91,9 +93,17 @@ impl Graph {
     }
 }
 
-/// Breadth-first level of every node reached from `root` (`usize::MAX` if unreached) and the
-/// nodes in visiting order.
-fn bfs(g: &Graph, root: usize, level: &mut [usize], order: &mut Vec<usize>) {
+/// Bit of [`bfs`]'s `cross`: the node has a neighbour one level further from the root.
+const UP: u8 = 1;
+/// Bit of [`bfs`]'s `cross`: the node has a neighbour one level nearer the root.
+const DOWN: u8 = 2;
+
+/// Breadth-first level of every node reached from `root` (`usize::MAX` if unreached), the
+/// nodes in visiting order, and for each reached node whether it has a neighbour in the next
+/// ([`UP`]) and in the previous ([`DOWN`]) level. When a node of level `l` is scanned every
+/// node of level `l − 1` is labelled, and every neighbour of level `l + 1` is labelled by then
+/// or by this scan, so the flags are exact after one pass.
+fn bfs(g: &Graph, root: usize, level: &mut [usize], order: &mut Vec<usize>, cross: &mut [u8]) {
     level.fill(usize::MAX);
     order.clear();
     level[root] = 0;
@@ -102,30 +112,62 @@ fn bfs(g: &Graph, root: usize, level: &mut [usize], order: &mut Vec<usize>) {
     while head < order.len() {
         let v = order[head];
         head += 1;
+        let l = level[v];
+        let mut c = 0u8;
         for &u in g.nbrs(v) {
-            if level[u] == usize::MAX {
-                level[u] = level[v] + 1;
+            let lu = level[u];
+            if lu == usize::MAX {
+                level[u] = l + 1;
                 order.push(u);
             }
+            // a labelled neighbour is at l − 1, l or l + 1; an unlabelled one becomes l + 1
+            c |= (u8::from(lu > l) * UP) | (u8::from(lu < l) * DOWN);
         }
+        cross[v] = c;
+    }
+}
+
+/// Rooted level structure of one BFS: levels, visiting order and [`bfs`]'s neighbour flags.
+struct Levels {
+    level: Vec<usize>,
+    order: Vec<usize>,
+    cross: Vec<u8>,
+}
+
+impl Levels {
+    fn new(n: usize) -> Self {
+        Levels {
+            level: vec![usize::MAX; n],
+            order: Vec::with_capacity(n),
+            cross: vec![0; n],
+        }
+    }
+    fn bfs(&mut self, g: &Graph, root: usize) {
+        bfs(g, root, &mut self.level, &mut self.order, &mut self.cross);
+    }
+    /// Eccentricity of the root (the last level).
+    fn depth(&self) -> usize {
+        self.order.last().map_or(0, |&v| self.level[v])
     }
 }
 
 /// Pseudo-peripheral node of the component of `start` (George & Liu, 1981, §4.3.2): repeat BFS
-/// from a minimum-degree node of the last level while the eccentricity grows.
-fn pseudo_peripheral(g: &Graph, start: usize, level: &mut [usize], order: &mut Vec<usize>) {
-    bfs(g, start, level, order);
-    let mut ecc = order.last().map_or(0, |&v| level[v]);
-    for _ in 0..8 {
-        let cand = order
+/// from a minimum-degree node of the last level while the eccentricity grows; `lv` holds the
+/// level structure of the last root.
+fn pseudo_peripheral(g: &Graph, start: usize, lv: &mut Levels) {
+    lv.bfs(g, start);
+    let mut ecc = lv.depth();
+    for _ in 0..PP_SWEEPS {
+        let cand = lv
+            .order
             .iter()
             .rev()
-            .take_while(|&&v| level[v] == ecc)
+            .take_while(|&&v| lv.level[v] == ecc)
             .copied()
             .min_by_key(|&v| g.nbrs(v).len())
             .unwrap_or(start);
-        bfs(g, cand, level, order);
-        let e = order.last().map_or(0, |&v| level[v]);
+        lv.bfs(g, cand);
+        let e = lv.depth();
         if e <= ecc {
             return;
         }
@@ -140,30 +182,25 @@ const SIDE_S: u8 = 2;
 
 /// Vertex bisection of a connected graph from its level structure: `side[v]` ∈ {A, B, S}, or
 /// `None` if no admissible cut exists (fewer than two levels).
-fn level_bisection(g: &Graph, level: &[usize], order: &[usize]) -> Option<(f64, Vec<u8>)> {
+fn level_bisection(g: &Graph, lv: &Levels) -> Option<(f64, Vec<u8>)> {
+    let (level, order, cross) = (&lv.level, &lv.order, &lv.cross);
     let n = g.n();
     let depth = level[*order.last()?] + 1;
     if depth < 2 {
         return None;
     }
+    // size[m] = |L_m|; low[m]: nodes of L_m with a neighbour in L_{m+1}; high[m]: nodes of
+    // L_{m+1} with one in L_m
     let mut size = vec![0usize; depth];
-    for &v in order {
-        size[level[v]] += 1;
-    }
-    // low[m]: nodes of L_m with a neighbour in L_{m+1}; high[m]: nodes of L_{m+1} with one in L_m
     let mut low = vec![0usize; depth];
     let mut high = vec![0usize; depth];
     for v in 0..n {
         let l = level[v];
-        let (mut up, mut down) = (false, false);
-        for &u in g.nbrs(v) {
-            up |= level[u] == l + 1;
-            down |= l > 0 && level[u] == l - 1;
-        }
-        if up {
+        size[l] += 1;
+        if cross[v] & UP != 0 {
             low[l] += 1;
         }
-        if down {
+        if cross[v] & DOWN != 0 {
             high[l - 1] += 1;
         }
     }
@@ -190,30 +227,32 @@ fn level_bisection(g: &Graph, level: &[usize], order: &[usize]) -> Option<(f64, 
         below += size[m];
     }
     let (_, m, upper) = best?;
-    let mut side = vec![SIDE_A; n];
-    for v in 0..n {
-        let l = level[v];
-        side[v] = if l < m {
-            SIDE_A
-        } else if l > m + 1 {
-            SIDE_B
-        } else if !upper {
-            // cut inside L_m: its nodes touching L_{m+1} separate
-            if l == m + 1 {
+    let side: Vec<u8> = (0..n)
+        .map(|v| {
+            let l = level[v];
+            if l < m {
+                SIDE_A
+            } else if l > m + 1 {
                 SIDE_B
-            } else if g.nbrs(v).iter().any(|&u| level[u] == m + 1) {
+            } else if !upper {
+                // cut inside L_m: its nodes touching L_{m+1} separate
+                if l == m + 1 {
+                    SIDE_B
+                } else if cross[v] & UP != 0 {
+                    SIDE_S
+                } else {
+                    SIDE_A
+                }
+            } else if l == m {
+                SIDE_A
+            } else if cross[v] & DOWN != 0 {
                 SIDE_S
             } else {
-                SIDE_A
+                SIDE_B
             }
-        } else if l == m {
-            SIDE_A
-        } else if g.nbrs(v).iter().any(|&u| level[u] == m) {
-            SIDE_S
-        } else {
-            SIDE_B
-        };
-    }
+        })
+        .collect();
+    let mut side = side;
     refine(g, &mut side);
     let mut cnt = [0usize; 3];
     for &sd in &side {
@@ -339,25 +378,23 @@ fn dissect(g: &Graph) -> Result<Vec<usize>, EigenError> {
     if n <= LEAF_NODES {
         return leaf_amd(g);
     }
-    let mut level = vec![usize::MAX; n];
-    let mut order = Vec::with_capacity(n);
+    let mut lv = Levels::new(n);
     // start from a minimum-degree node
     let start = (0..n).min_by_key(|&v| g.nbrs(v).len()).unwrap_or(0);
-    pseudo_peripheral(g, start, &mut level, &mut order);
-    let side = if order.len() < n {
+    pseudo_peripheral(g, start, &mut lv);
+    let side = if lv.order.len() < n {
         // disconnected: the component found and the rest, with an empty separator
         let mut side = vec![SIDE_B; n];
-        for &v in &order {
+        for &v in &lv.order {
             side[v] = SIDE_A;
         }
         side
     } else {
-        let first = level_bisection(g, &level, &order);
+        let first = level_bisection(g, &lv);
         let try_start = |k: usize| {
-            let mut lv = vec![usize::MAX; n];
-            let mut od = Vec::with_capacity(n);
-            pseudo_peripheral(g, k * (n - 1) / (STARTS - 1).max(1), &mut lv, &mut od);
-            level_bisection(g, &lv, &od)
+            let mut lv = Levels::new(n);
+            pseudo_peripheral(g, k * (n - 1) / (STARTS - 1).max(1), &mut lv);
+            level_bisection(g, &lv)
         };
         let others: Vec<_> = if n >= PAR_NODES {
             (1..STARTS).into_par_iter().map(try_start).collect()
@@ -381,7 +418,7 @@ fn dissect(g: &Graph) -> Result<Vec<usize>, EigenError> {
     if parts[0].is_empty() || parts[1].is_empty() {
         return leaf_amd(g);
     }
-    let mut map = level; // reuse as scratch, all usize::MAX below
+    let mut map = lv.level; // reuse as scratch, all usize::MAX below
     map.fill(usize::MAX);
     let ga = g.induced(&parts[0], &mut map);
     let gb = g.induced(&parts[1], &mut map);
@@ -415,30 +452,8 @@ pub fn nested_dissection(
     lower: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<Vec<usize>, EigenError> {
     let n = lower.ncols();
-    let (start, super_of) = consecutive_supervariables(lower);
+    let (start, ptr, adj) = supervariables_and_graph(lower);
     let ns = start.len() - 1;
-    // node graph: the first column of each supervariable holds every neighbour below it
-    let mut lists: Vec<Vec<usize>> = vec![Vec::new(); ns];
-    for s in 0..ns {
-        let j = start[s];
-        for &i in &lower.row_idx()[lower.col_range(j)] {
-            let si = super_of[i];
-            if si != s {
-                lists[s].push(si);
-                lists[si].push(s);
-            }
-        }
-    }
-    let mut ptr = Vec::with_capacity(ns + 1);
-    ptr.push(0usize);
-    let mut adj = Vec::new();
-    for l in &mut lists {
-        l.sort_unstable();
-        l.dedup();
-        adj.extend_from_slice(l);
-        ptr.push(adj.len());
-    }
-    drop(lists);
     let g = Graph {
         ptr,
         adj,
@@ -454,6 +469,7 @@ pub fn nested_dissection(
 
 #[cfg(test)]
 mod tests {
+    use super::super::ordering::consecutive_supervariables;
     use super::*;
     use faer::sparse::Pair;
 

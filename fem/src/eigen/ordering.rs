@@ -18,76 +18,177 @@ use faer::sparse::{SymbolicSparseColMat, SymbolicSparseColMatRef};
 
 use super::EigenError;
 
+/// [`consecutive_supervariables`] and [`node_graph`] of `lower`, with its rows sorted first if
+/// they are not.
+pub(crate) fn supervariables_and_graph(
+    lower: SymbolicSparseColMatRef<'_, usize>,
+) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let copy = sorted_rows(lower);
+    let lower = copy.as_ref().map_or(lower, |c| c.as_ref());
+    let (start, super_of) = consecutive_supervariables(lower);
+    let (ptr, adj) = node_graph(lower, &start, &super_of);
+    (start, ptr, adj)
+}
+
 /// Supervariables of a symmetric pattern given by its lower triangle: `(start, super_of)`, where
 /// supervariable `s` holds columns `start[s]..start[s + 1]` and `super_of[j]` is the
 /// supervariable of column `j`. Consecutive columns with equal closed neighbourhoods are merged.
+///
+/// The closed neighbourhood of column `j` is read as three sorted runs, without sorting: the
+/// rows `i < j` whose lower column holds `j` (the transpose, filled column by column so each
+/// list comes out sorted), `j` itself, and the rows `i > j` of column `j`. The row indices of
+/// each column of `lower` must be sorted (as faer's constructors leave them).
 pub fn consecutive_supervariables(
     lower: SymbolicSparseColMatRef<'_, usize>,
 ) -> (Vec<usize>, Vec<usize>) {
-    let adj = full_adjacency(lower);
     let n = lower.ncols();
+    let row_idx = lower.row_idx();
+    // strictly lower rows of each column (the diagonal, if stored, is the first entry)
+    let below = |j: usize| {
+        let r = &row_idx[lower.col_range(j)];
+        let k = r.partition_point(|&i| i <= j);
+        &r[k..]
+    };
+    // transpose of the strictly lower part: up[j] = the columns i < j holding row j, sorted
+    let mut up_ptr = vec![0usize; n + 1];
+    for j in 0..n {
+        for &i in below(j) {
+            up_ptr[i + 1] += 1;
+        }
+    }
+    for j in 0..n {
+        up_ptr[j + 1] += up_ptr[j];
+    }
+    let mut fill = up_ptr[..n].to_vec();
+    let mut up = vec![0usize; up_ptr[n]];
+    for j in 0..n {
+        for &i in below(j) {
+            up[fill[i]] = j;
+            fill[i] += 1;
+        }
+    }
+    drop(fill);
+    let closed = |j: usize| {
+        up[up_ptr[j]..up_ptr[j + 1]]
+            .iter()
+            .copied()
+            .chain(std::iter::once(j))
+            .chain(below(j).iter().copied())
+    };
     let mut start = Vec::with_capacity(n / 6 + 1);
     let mut super_of = vec![0usize; n];
     let mut s = 0usize;
-    for (j, sj) in super_of.iter_mut().enumerate() {
-        let same = j > 0 && adj.closed(j - 1) == adj.closed(j);
+    for j in 0..n {
+        let same = j > 0
+            && up_ptr[j + 1] - up_ptr[j] + below(j).len()
+                == up_ptr[j] - up_ptr[j - 1] + below(j - 1).len()
+            && closed(j - 1).eq(closed(j));
         if !same {
             start.push(j);
             s = start.len() - 1;
         }
-        *sj = s;
+        super_of[j] = s;
     }
     start.push(n);
     (start, super_of)
 }
 
-/// Symmetric adjacency with the diagonal, each list sorted (closed neighbourhoods).
-struct Adjacency {
-    ptr: Vec<usize>,
-    idx: Vec<usize>,
-}
-
-impl Adjacency {
-    fn closed(&self, j: usize) -> &[usize] {
-        &self.idx[self.ptr[j]..self.ptr[j + 1]]
-    }
-}
-
-fn full_adjacency(lower: SymbolicSparseColMatRef<'_, usize>) -> Adjacency {
-    let n = lower.ncols();
-    let mut cnt = vec![1usize; n]; // the diagonal
-    for j in 0..n {
-        for &i in &lower.row_idx()[lower.col_range(j)] {
-            if i != j {
-                cnt[i] += 1;
-                cnt[j] += 1;
+/// Quotient (node) graph of the supervariables `start`/`super_of` of a symmetric pattern given
+/// by its lower triangle (with sorted row indices): CSR `(ptr, adj)`, symmetric, without self
+/// loops, each list sorted. The first column of a supervariable holds all its neighbours below
+/// it (its columns are indistinguishable), and the rows of one supervariable are consecutive,
+/// so each edge is found once per endpoint pair without a sort or a dedup pass.
+pub fn node_graph(
+    lower: SymbolicSparseColMatRef<'_, usize>,
+    start: &[usize],
+    super_of: &[usize],
+) -> (Vec<usize>, Vec<usize>) {
+    let ns = start.len() - 1;
+    let row_idx = lower.row_idx();
+    // neighbours above each supervariable, each edge (s, t > s) once
+    let for_edges = |s: usize, f: &mut dyn FnMut(usize)| {
+        let mut last = s;
+        for &i in &row_idx[lower.col_range(start[s])] {
+            let t = super_of[i];
+            if t > s && t != last {
+                f(t);
+                last = t;
             }
         }
+    };
+    let mut ptr = vec![0usize; ns + 1];
+    for s in 0..ns {
+        for_edges(s, &mut |t| {
+            ptr[s + 1] += 1;
+            ptr[t + 1] += 1;
+        });
     }
-    let mut ptr = vec![0usize; n + 1];
-    for j in 0..n {
-        ptr[j + 1] = ptr[j] + cnt[j];
+    for s in 0..ns {
+        ptr[s + 1] += ptr[s];
     }
-    let mut fill = ptr[..n].to_vec();
-    let mut idx = vec![0usize; ptr[n]];
-    for j in 0..n {
-        idx[fill[j]] = j;
-        fill[j] += 1;
+    let mut fill = ptr[..ns].to_vec();
+    let mut adj = vec![0usize; ptr[ns]];
+    // every list gets its smaller neighbours (in increasing order) before its larger ones
+    for s in 0..ns {
+        for_edges(s, &mut |t| {
+            adj[fill[t]] = s;
+            fill[t] += 1;
+            adj[fill[s]] = t;
+            fill[s] += 1;
+        });
     }
-    for j in 0..n {
-        for &i in &lower.row_idx()[lower.col_range(j)] {
-            if i != j {
-                idx[fill[i]] = j;
-                fill[i] += 1;
-                idx[fill[j]] = i;
-                fill[j] += 1;
+    (ptr, adj)
+}
+
+/// Union of two patterns of one shape (column by column; sorted, duplicate-free row indices in
+/// the result). Sorted columns are merged in one pass; an unsorted column is sorted first.
+pub fn union_pattern(
+    a: SymbolicSparseColMatRef<'_, usize>,
+    b: SymbolicSparseColMatRef<'_, usize>,
+) -> SymbolicSparseColMat<usize> {
+    let (nr, nc) = (a.nrows(), a.ncols());
+    assert!(
+        b.nrows() == nr && b.ncols() == nc,
+        "union of patterns of different shapes"
+    );
+    let mut ptr = Vec::with_capacity(nc + 1);
+    ptr.push(0usize);
+    let mut idx = Vec::with_capacity(a.row_idx().len().max(b.row_idx().len()));
+    let mut scratch = Vec::new();
+    let is_sorted = |r: &[usize]| r.windows(2).all(|w| w[0] < w[1]);
+    for j in 0..nc {
+        let (ra, rb) = (&a.row_idx()[a.col_range(j)], &b.row_idx()[b.col_range(j)]);
+        if is_sorted(ra) && is_sorted(rb) {
+            let (mut p, mut q) = (0, 0);
+            while p < ra.len() && q < rb.len() {
+                let (x, y) = (ra[p], rb[q]);
+                idx.push(x.min(y));
+                p += usize::from(x <= y);
+                q += usize::from(y <= x);
             }
+            idx.extend_from_slice(&ra[p..]);
+            idx.extend_from_slice(&rb[q..]);
+        } else {
+            scratch.clear();
+            scratch.extend_from_slice(ra);
+            scratch.extend_from_slice(rb);
+            scratch.sort_unstable();
+            scratch.dedup();
+            idx.extend_from_slice(&scratch);
         }
+        ptr.push(idx.len());
     }
-    for j in 0..n {
-        idx[ptr[j]..ptr[j + 1]].sort_unstable();
-    }
-    Adjacency { ptr, idx }
+    SymbolicSparseColMat::new_checked(nr, nc, ptr, None, idx)
+}
+
+/// `lower` itself if every column's row indices are strictly increasing, else a sorted copy.
+fn sorted_rows(lower: SymbolicSparseColMatRef<'_, usize>) -> Option<SymbolicSparseColMat<usize>> {
+    let sorted = (0..lower.ncols()).all(|j| {
+        lower.row_idx()[lower.col_range(j)]
+            .windows(2)
+            .all(|w| w[0] < w[1])
+    });
+    (!sorted).then(|| union_pattern(lower, lower))
 }
 
 /// AMD on the quotient graph of consecutive supervariables, expanded to columns: returns `fwd`
@@ -100,31 +201,19 @@ pub fn supervariable_amd(
     lower: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<Vec<usize>, EigenError> {
     let n = lower.ncols();
-    let (start, super_of) = consecutive_supervariables(lower);
+    let (start, gptr, gadj) = supervariables_and_graph(lower);
     let ns = start.len() - 1;
-    // quotient graph, lower triangle, from each supervariable's first column
-    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); ns];
-    for j in 0..n {
-        let sj = super_of[j];
-        for &i in &lower.row_idx()[lower.col_range(j)] {
-            let si = super_of[i];
-            if si != sj {
-                let (r, c) = if si > sj { (si, sj) } else { (sj, si) };
-                cols[c].push(r);
-            }
-        }
-    }
+    // lower triangle with the diagonal
     let mut ptr = Vec::with_capacity(ns + 1);
     ptr.push(0usize);
-    let mut idx = Vec::new();
-    for (c, col) in cols.iter_mut().enumerate() {
-        col.push(c);
-        col.sort_unstable();
-        col.dedup();
-        idx.extend_from_slice(col);
+    let mut idx = Vec::with_capacity(gadj.len() / 2 + ns);
+    for c in 0..ns {
+        idx.push(c);
+        let nb = &gadj[gptr[c]..gptr[c + 1]];
+        idx.extend_from_slice(&nb[nb.partition_point(|&r| r < c)..]);
         ptr.push(idx.len());
     }
-    drop(cols);
+    drop(gadj);
     let nnz = idx.len();
     let q = SymbolicSparseColMat::<usize>::new_checked(ns, ns, ptr, None, idx);
     let mut perm = vec![0usize; ns];
