@@ -13,7 +13,10 @@
 //!
 //! **Bisection**: the rooted level structure of a pseudo-peripheral node (George & Liu, 1981,
 //! §4.3, the Gibbs–Poole–Stockmeyer search), from [`STARTS`] start nodes (the node of least
-//! degree and nodes spread over the index range); the best cut over all of them is kept. Between
+//! degree and nodes spread over the index range); the best cut over all of them is kept. Starts
+//! whose first sweep reaches the same candidate share the rest of the search (it depends only on
+//! that candidate and on whether its level structure is deeper than the start's), so a part
+//! costs one BFS per start plus the searches of the distinct candidates. Between
 //! two consecutive levels `L_m`, `L_{m+1}` the nodes of `L_m` with a neighbour in `L_{m+1}` (or
 //! those of `L_{m+1}` with a neighbour in `L_m`) separate the levels below from those above;
 //! among the cuts whose smaller side holds at least [`MIN_BALANCE`] of the part the one with the
@@ -151,21 +154,26 @@ impl Levels {
     }
 }
 
-/// Pseudo-peripheral node of the component of `start` (George & Liu, 1981, §4.3.2): repeat BFS
-/// from a minimum-degree node of the last level while the eccentricity grows; `lv` holds the
-/// level structure of the last root.
-fn pseudo_peripheral(g: &Graph, start: usize, lv: &mut Levels) {
-    lv.bfs(g, start);
-    let mut ecc = lv.depth();
-    for _ in 0..PP_SWEEPS {
-        let cand = lv
-            .order
-            .iter()
-            .rev()
-            .take_while(|&&v| lv.level[v] == ecc)
-            .copied()
-            .min_by_key(|&v| g.nbrs(v).len())
-            .unwrap_or(start);
+/// Minimum-degree node of the last level of `lv` (of depth `ecc`).
+fn last_level_min_degree(g: &Graph, lv: &Levels, ecc: usize) -> usize {
+    lv.order
+        .iter()
+        .rev()
+        .take_while(|&&v| lv.level[v] == ecc)
+        .copied()
+        .min_by_key(|&v| g.nbrs(v).len())
+        .unwrap_or(lv.order[0])
+}
+
+/// Pseudo-peripheral node search (George & Liu, 1981, §4.3.2): repeat BFS from a
+/// minimum-degree node of the last level while the eccentricity grows, at most [`PP_SWEEPS`]
+/// sweeps after the BFS from the start. [`dissect`] runs the first sweep itself (from many
+/// starts, sharing equal candidates); this continues from sweep 2, with `lv` holding the level
+/// structure of the first candidate and `ecc` its depth; on return `lv` holds the level
+/// structure of the last root.
+fn continue_sweeps(g: &Graph, lv: &mut Levels, mut ecc: usize) {
+    for _ in 1..PP_SWEEPS {
+        let cand = last_level_min_degree(g, lv, ecc);
         lv.bfs(g, cand);
         let e = lv.depth();
         if e <= ecc {
@@ -378,10 +386,12 @@ fn dissect(g: &Graph) -> Result<Vec<usize>, EigenError> {
     if n <= LEAF_NODES {
         return leaf_amd(g);
     }
+    // the first start is a minimum-degree node, the others are spread over the index range
+    let starts: Vec<usize> = std::iter::once((0..n).min_by_key(|&v| g.nbrs(v).len()).unwrap_or(0))
+        .chain((1..STARTS).map(|k| k * (n - 1) / (STARTS - 1).max(1)))
+        .collect();
     let mut lv = Levels::new(n);
-    // start from a minimum-degree node
-    let start = (0..n).min_by_key(|&v| g.nbrs(v).len()).unwrap_or(0);
-    pseudo_peripheral(g, start, &mut lv);
+    lv.bfs(g, starts[0]);
     let side = if lv.order.len() < n {
         // disconnected: the component found and the rest, with an empty separator
         let mut side = vec![SIDE_B; n];
@@ -390,24 +400,73 @@ fn dissect(g: &Graph) -> Result<Vec<usize>, EigenError> {
         }
         side
     } else {
-        let first = level_bisection(g, &lv);
-        let try_start = |k: usize| {
+        // First sweep from every start: its candidate (a minimum-degree node of the last level)
+        // and the start's eccentricity. The rest of a start's search and its cut depend only on
+        // the candidate `c` and on whether the BFS from `c` is deeper than the start's, so each
+        // distinct candidate is searched once and shared by the starts that found it.
+        let ecc0 = lv.depth();
+        let sweep1 = |s: &usize| {
             let mut lv = Levels::new(n);
-            pseudo_peripheral(g, k * (n - 1) / (STARTS - 1).max(1), &mut lv);
-            level_bisection(g, &lv)
+            lv.bfs(g, *s);
+            let e = lv.depth();
+            (last_level_min_degree(g, &lv, e), e)
         };
-        let others: Vec<_> = if n >= PAR_NODES {
-            (1..STARTS).into_par_iter().map(try_start).collect()
+        let mut first = vec![(last_level_min_degree(g, &lv, ecc0), ecc0)];
+        if n >= PAR_NODES {
+            first.par_extend(starts[1..].par_iter().map(sweep1));
         } else {
-            (1..STARTS).map(try_start).collect()
+            first.extend(starts[1..].iter().map(sweep1));
+        }
+        let mut cands: Vec<usize> = Vec::with_capacity(STARTS);
+        for &(c, _) in &first {
+            if !cands.contains(&c) {
+                cands.push(c);
+            }
+        }
+        type Cut = Option<(f64, Vec<u8>)>;
+        // per candidate: its depth, the cut of its own level structure (for starts at least as
+        // deep, whose search ends there) and the cut after the further sweeps (for the others)
+        let search = |c: &usize| -> (usize, Option<Cut>, Option<Cut>) {
+            let mut lv = Levels::new(n);
+            lv.bfs(g, *c);
+            let e1 = lv.depth();
+            let mine = first.iter().filter(|&&(ck, _)| ck == *c);
+            let need_here = mine.clone().any(|&(_, ek)| e1 <= ek);
+            let need_on = mine.clone().any(|&(_, ek)| e1 > ek);
+            let here = need_here.then(|| level_bisection(g, &lv));
+            let on = need_on.then(|| {
+                continue_sweeps(g, &mut lv, e1);
+                level_bisection(g, &lv)
+            });
+            (e1, here, on)
         };
-        // the first of equally good cuts, as a sequential search would keep
-        let best = std::iter::once(first)
-            .chain(others)
-            .flatten()
-            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let mut found: Vec<_> = if n >= PAR_NODES {
+            cands.par_iter().map(search).collect()
+        } else {
+            cands.iter().map(search).collect()
+        };
+        // the first of equally good cuts in start order, as a sequential search would keep
+        let mut best: Option<(f64, usize, bool)> = None;
+        for &(c, ek) in &first {
+            let i = cands.iter().position(|&x| x == c).unwrap_or(0);
+            let (e1, here, on) = &found[i];
+            let here_is_it = *e1 <= ek;
+            let cut = if here_is_it { here } else { on };
+            if let Some(Some((cost, _))) = cut
+                && best.is_none_or(|(b, _, _)| *cost < b)
+            {
+                best = Some((*cost, i, here_is_it));
+            }
+        }
         match best {
-            Some((_, s)) => s,
+            Some((_, i, here_is_it)) => {
+                let f = &mut found[i];
+                let cut = if here_is_it { f.1.take() } else { f.2.take() };
+                match cut {
+                    Some(Some((_, s))) => s,
+                    _ => return leaf_amd(g),
+                }
+            }
             None => return leaf_amd(g),
         }
     };
