@@ -13,6 +13,7 @@ mod element_shells;
 mod modal;
 mod msh;
 mod nested;
+mod ordering;
 mod plate_benchmarks;
 mod reduce;
 mod reduce_projection;

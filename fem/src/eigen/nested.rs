@@ -13,7 +13,10 @@
 //!
 //! **Bisection**: the rooted level structure of a pseudo-peripheral node (George & Liu, 1981,
 //! §4.3, the Gibbs–Poole–Stockmeyer search), from [`STARTS`] start nodes (the node of least
-//! degree and nodes spread over the index range); the best cut over all of them is kept. Between
+//! degree and nodes spread over the index range); the best cut over all of them is kept. Starts
+//! whose first sweep reaches the same candidate share the rest of the search (it depends only on
+//! that candidate and on whether its level structure is deeper than the start's), so a part
+//! costs one BFS per start plus the searches of the distinct candidates. Between
 //! two consecutive levels `L_m`, `L_{m+1}` the nodes of `L_m` with a neighbour in `L_{m+1}` (or
 //! those of `L_{m+1}` with a neighbour in `L_m`) separate the levels below from those above;
 //! among the cuts whose smaller side holds at least [`MIN_BALANCE`] of the part the one with the
@@ -26,7 +29,7 @@
 //! the brief was not tried.
 //!
 //! The graph is the quotient graph of consecutive indistinguishable DOFs
-//! ([`consecutive_supervariables`]): each shell node (6 DOFs) is one vertex, and the node order
+//! ([`consecutive_supervariables`](super::ordering::consecutive_supervariables)): each shell node (6 DOFs) is one vertex, and the node order
 //! is expanded to DOFs keeping every node's DOFs together.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -35,7 +38,7 @@ use faer::sparse::{SymbolicSparseColMat, SymbolicSparseColMatRef};
 use rayon::prelude::*;
 
 use super::EigenError;
-use super::ordering::consecutive_supervariables;
+use super::ordering::supervariables_and_graph;
 
 /// Parts with at most this many nodes are ordered by AMD instead of being bisected.
 pub const LEAF_NODES: usize = 8;
@@ -43,6 +46,8 @@ pub const LEAF_NODES: usize = 8;
 pub const MIN_BALANCE: f64 = 0.2;
 /// Number of start nodes of the pseudo-peripheral search tried per bisection.
 pub const STARTS: usize = 12;
+/// Most BFS sweeps of the pseudo-peripheral search after the first.
+const PP_SWEEPS: usize = 8;
 /// Passes of the greedy separator refinement.
 pub const REFINE_PASSES: usize = 8;
 /// Parts smaller than this are split without spawning rayon tasks.
@@ -91,9 +96,17 @@ impl Graph {
     }
 }
 
-/// Breadth-first level of every node reached from `root` (`usize::MAX` if unreached) and the
-/// nodes in visiting order.
-fn bfs(g: &Graph, root: usize, level: &mut [usize], order: &mut Vec<usize>) {
+/// Bit of [`bfs`]'s `cross`: the node has a neighbour one level further from the root.
+const UP: u8 = 1;
+/// Bit of [`bfs`]'s `cross`: the node has a neighbour one level nearer the root.
+const DOWN: u8 = 2;
+
+/// Breadth-first level of every node reached from `root` (`usize::MAX` if unreached), the
+/// nodes in visiting order, and for each reached node whether it has a neighbour in the next
+/// ([`UP`]) and in the previous ([`DOWN`]) level. When a node of level `l` is scanned every
+/// node of level `l − 1` is labelled, and every neighbour of level `l + 1` is labelled by then
+/// or by this scan, so the flags are exact after one pass.
+fn bfs(g: &Graph, root: usize, level: &mut [usize], order: &mut Vec<usize>, cross: &mut [u8]) {
     level.fill(usize::MAX);
     order.clear();
     level[root] = 0;
@@ -102,30 +115,67 @@ fn bfs(g: &Graph, root: usize, level: &mut [usize], order: &mut Vec<usize>) {
     while head < order.len() {
         let v = order[head];
         head += 1;
+        let l = level[v];
+        let mut c = 0u8;
         for &u in g.nbrs(v) {
-            if level[u] == usize::MAX {
-                level[u] = level[v] + 1;
+            let lu = level[u];
+            if lu == usize::MAX {
+                level[u] = l + 1;
                 order.push(u);
             }
+            // a labelled neighbour is at l − 1, l or l + 1; an unlabelled one becomes l + 1
+            c |= (u8::from(lu > l) * UP) | (u8::from(lu < l) * DOWN);
         }
+        cross[v] = c;
     }
 }
 
-/// Pseudo-peripheral node of the component of `start` (George & Liu, 1981, §4.3.2): repeat BFS
-/// from a minimum-degree node of the last level while the eccentricity grows.
-fn pseudo_peripheral(g: &Graph, start: usize, level: &mut [usize], order: &mut Vec<usize>) {
-    bfs(g, start, level, order);
-    let mut ecc = order.last().map_or(0, |&v| level[v]);
-    for _ in 0..8 {
-        let cand = order
-            .iter()
-            .rev()
-            .take_while(|&&v| level[v] == ecc)
-            .copied()
-            .min_by_key(|&v| g.nbrs(v).len())
-            .unwrap_or(start);
-        bfs(g, cand, level, order);
-        let e = order.last().map_or(0, |&v| level[v]);
+/// Rooted level structure of one BFS: levels, visiting order and [`bfs`]'s neighbour flags.
+struct Levels {
+    level: Vec<usize>,
+    order: Vec<usize>,
+    cross: Vec<u8>,
+}
+
+impl Levels {
+    fn new(n: usize) -> Self {
+        Levels {
+            level: vec![usize::MAX; n],
+            order: Vec::with_capacity(n),
+            cross: vec![0; n],
+        }
+    }
+    fn bfs(&mut self, g: &Graph, root: usize) {
+        bfs(g, root, &mut self.level, &mut self.order, &mut self.cross);
+    }
+    /// Eccentricity of the root (the last level).
+    fn depth(&self) -> usize {
+        self.order.last().map_or(0, |&v| self.level[v])
+    }
+}
+
+/// Minimum-degree node of the last level of `lv` (of depth `ecc`).
+fn last_level_min_degree(g: &Graph, lv: &Levels, ecc: usize) -> usize {
+    lv.order
+        .iter()
+        .rev()
+        .take_while(|&&v| lv.level[v] == ecc)
+        .copied()
+        .min_by_key(|&v| g.nbrs(v).len())
+        .unwrap_or(lv.order[0])
+}
+
+/// Pseudo-peripheral node search (George & Liu, 1981, §4.3.2): repeat BFS from a
+/// minimum-degree node of the last level while the eccentricity grows, at most [`PP_SWEEPS`]
+/// sweeps after the BFS from the start. [`dissect`] runs the first sweep itself (from many
+/// starts, sharing equal candidates); this continues from sweep 2, with `lv` holding the level
+/// structure of the first candidate and `ecc` its depth; on return `lv` holds the level
+/// structure of the last root.
+fn continue_sweeps(g: &Graph, lv: &mut Levels, mut ecc: usize) {
+    for _ in 1..PP_SWEEPS {
+        let cand = last_level_min_degree(g, lv, ecc);
+        lv.bfs(g, cand);
+        let e = lv.depth();
         if e <= ecc {
             return;
         }
@@ -140,30 +190,25 @@ const SIDE_S: u8 = 2;
 
 /// Vertex bisection of a connected graph from its level structure: `side[v]` ∈ {A, B, S}, or
 /// `None` if no admissible cut exists (fewer than two levels).
-fn level_bisection(g: &Graph, level: &[usize], order: &[usize]) -> Option<(f64, Vec<u8>)> {
+fn level_bisection(g: &Graph, lv: &Levels) -> Option<(f64, Vec<u8>)> {
+    let (level, order, cross) = (&lv.level, &lv.order, &lv.cross);
     let n = g.n();
     let depth = level[*order.last()?] + 1;
     if depth < 2 {
         return None;
     }
+    // size[m] = |L_m|; low[m]: nodes of L_m with a neighbour in L_{m+1}; high[m]: nodes of
+    // L_{m+1} with one in L_m
     let mut size = vec![0usize; depth];
-    for &v in order {
-        size[level[v]] += 1;
-    }
-    // low[m]: nodes of L_m with a neighbour in L_{m+1}; high[m]: nodes of L_{m+1} with one in L_m
     let mut low = vec![0usize; depth];
     let mut high = vec![0usize; depth];
     for v in 0..n {
         let l = level[v];
-        let (mut up, mut down) = (false, false);
-        for &u in g.nbrs(v) {
-            up |= level[u] == l + 1;
-            down |= l > 0 && level[u] == l - 1;
-        }
-        if up {
+        size[l] += 1;
+        if cross[v] & UP != 0 {
             low[l] += 1;
         }
-        if down {
+        if cross[v] & DOWN != 0 {
             high[l - 1] += 1;
         }
     }
@@ -190,30 +235,32 @@ fn level_bisection(g: &Graph, level: &[usize], order: &[usize]) -> Option<(f64, 
         below += size[m];
     }
     let (_, m, upper) = best?;
-    let mut side = vec![SIDE_A; n];
-    for v in 0..n {
-        let l = level[v];
-        side[v] = if l < m {
-            SIDE_A
-        } else if l > m + 1 {
-            SIDE_B
-        } else if !upper {
-            // cut inside L_m: its nodes touching L_{m+1} separate
-            if l == m + 1 {
+    let side: Vec<u8> = (0..n)
+        .map(|v| {
+            let l = level[v];
+            if l < m {
+                SIDE_A
+            } else if l > m + 1 {
                 SIDE_B
-            } else if g.nbrs(v).iter().any(|&u| level[u] == m + 1) {
+            } else if !upper {
+                // cut inside L_m: its nodes touching L_{m+1} separate
+                if l == m + 1 {
+                    SIDE_B
+                } else if cross[v] & UP != 0 {
+                    SIDE_S
+                } else {
+                    SIDE_A
+                }
+            } else if l == m {
+                SIDE_A
+            } else if cross[v] & DOWN != 0 {
                 SIDE_S
             } else {
-                SIDE_A
+                SIDE_B
             }
-        } else if l == m {
-            SIDE_A
-        } else if g.nbrs(v).iter().any(|&u| level[u] == m) {
-            SIDE_S
-        } else {
-            SIDE_B
-        };
-    }
+        })
+        .collect();
+    let mut side = side;
     refine(g, &mut side);
     let mut cnt = [0usize; 3];
     for &sd in &side {
@@ -339,38 +386,87 @@ fn dissect(g: &Graph) -> Result<Vec<usize>, EigenError> {
     if n <= LEAF_NODES {
         return leaf_amd(g);
     }
-    let mut level = vec![usize::MAX; n];
-    let mut order = Vec::with_capacity(n);
-    // start from a minimum-degree node
-    let start = (0..n).min_by_key(|&v| g.nbrs(v).len()).unwrap_or(0);
-    pseudo_peripheral(g, start, &mut level, &mut order);
-    let side = if order.len() < n {
+    // the first start is a minimum-degree node, the others are spread over the index range
+    let starts: Vec<usize> = std::iter::once((0..n).min_by_key(|&v| g.nbrs(v).len()).unwrap_or(0))
+        .chain((1..STARTS).map(|k| k * (n - 1) / (STARTS - 1).max(1)))
+        .collect();
+    let mut lv = Levels::new(n);
+    lv.bfs(g, starts[0]);
+    let side = if lv.order.len() < n {
         // disconnected: the component found and the rest, with an empty separator
         let mut side = vec![SIDE_B; n];
-        for &v in &order {
+        for &v in &lv.order {
             side[v] = SIDE_A;
         }
         side
     } else {
-        let first = level_bisection(g, &level, &order);
-        let try_start = |k: usize| {
-            let mut lv = vec![usize::MAX; n];
-            let mut od = Vec::with_capacity(n);
-            pseudo_peripheral(g, k * (n - 1) / (STARTS - 1).max(1), &mut lv, &mut od);
-            level_bisection(g, &lv, &od)
+        // First sweep from every start: its candidate (a minimum-degree node of the last level)
+        // and the start's eccentricity. The rest of a start's search and its cut depend only on
+        // the candidate `c` and on whether the BFS from `c` is deeper than the start's, so each
+        // distinct candidate is searched once and shared by the starts that found it.
+        let ecc0 = lv.depth();
+        let sweep1 = |s: &usize| {
+            let mut lv = Levels::new(n);
+            lv.bfs(g, *s);
+            let e = lv.depth();
+            (last_level_min_degree(g, &lv, e), e)
         };
-        let others: Vec<_> = if n >= PAR_NODES {
-            (1..STARTS).into_par_iter().map(try_start).collect()
+        let mut first = vec![(last_level_min_degree(g, &lv, ecc0), ecc0)];
+        if n >= PAR_NODES {
+            first.par_extend(starts[1..].par_iter().map(sweep1));
         } else {
-            (1..STARTS).map(try_start).collect()
+            first.extend(starts[1..].iter().map(sweep1));
+        }
+        let mut cands: Vec<usize> = Vec::with_capacity(STARTS);
+        for &(c, _) in &first {
+            if !cands.contains(&c) {
+                cands.push(c);
+            }
+        }
+        type Cut = Option<(f64, Vec<u8>)>;
+        // per candidate: its depth, the cut of its own level structure (for starts at least as
+        // deep, whose search ends there) and the cut after the further sweeps (for the others)
+        let search = |c: &usize| -> (usize, Option<Cut>, Option<Cut>) {
+            let mut lv = Levels::new(n);
+            lv.bfs(g, *c);
+            let e1 = lv.depth();
+            let mine = first.iter().filter(|&&(ck, _)| ck == *c);
+            let need_here = mine.clone().any(|&(_, ek)| e1 <= ek);
+            let need_on = mine.clone().any(|&(_, ek)| e1 > ek);
+            let here = need_here.then(|| level_bisection(g, &lv));
+            let on = need_on.then(|| {
+                continue_sweeps(g, &mut lv, e1);
+                level_bisection(g, &lv)
+            });
+            (e1, here, on)
         };
-        // the first of equally good cuts, as a sequential search would keep
-        let best = std::iter::once(first)
-            .chain(others)
-            .flatten()
-            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let mut found: Vec<_> = if n >= PAR_NODES {
+            cands.par_iter().map(search).collect()
+        } else {
+            cands.iter().map(search).collect()
+        };
+        // the first of equally good cuts in start order, as a sequential search would keep
+        let mut best: Option<(f64, usize, bool)> = None;
+        for &(c, ek) in &first {
+            let i = cands.iter().position(|&x| x == c).unwrap_or(0);
+            let (e1, here, on) = &found[i];
+            let here_is_it = *e1 <= ek;
+            let cut = if here_is_it { here } else { on };
+            if let Some(Some((cost, _))) = cut
+                && best.is_none_or(|(b, _, _)| *cost < b)
+            {
+                best = Some((*cost, i, here_is_it));
+            }
+        }
         match best {
-            Some((_, s)) => s,
+            Some((_, i, here_is_it)) => {
+                let f = &mut found[i];
+                let cut = if here_is_it { f.1.take() } else { f.2.take() };
+                match cut {
+                    Some(Some((_, s))) => s,
+                    _ => return leaf_amd(g),
+                }
+            }
             None => return leaf_amd(g),
         }
     };
@@ -381,7 +477,7 @@ fn dissect(g: &Graph) -> Result<Vec<usize>, EigenError> {
     if parts[0].is_empty() || parts[1].is_empty() {
         return leaf_amd(g);
     }
-    let mut map = level; // reuse as scratch, all usize::MAX below
+    let mut map = lv.level; // reuse as scratch, all usize::MAX below
     map.fill(usize::MAX);
     let ga = g.induced(&parts[0], &mut map);
     let gb = g.induced(&parts[1], &mut map);
@@ -415,30 +511,8 @@ pub fn nested_dissection(
     lower: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<Vec<usize>, EigenError> {
     let n = lower.ncols();
-    let (start, super_of) = consecutive_supervariables(lower);
+    let (start, ptr, adj) = supervariables_and_graph(lower);
     let ns = start.len() - 1;
-    // node graph: the first column of each supervariable holds every neighbour below it
-    let mut lists: Vec<Vec<usize>> = vec![Vec::new(); ns];
-    for s in 0..ns {
-        let j = start[s];
-        for &i in &lower.row_idx()[lower.col_range(j)] {
-            let si = super_of[i];
-            if si != s {
-                lists[s].push(si);
-                lists[si].push(s);
-            }
-        }
-    }
-    let mut ptr = Vec::with_capacity(ns + 1);
-    ptr.push(0usize);
-    let mut adj = Vec::new();
-    for l in &mut lists {
-        l.sort_unstable();
-        l.dedup();
-        adj.extend_from_slice(l);
-        ptr.push(adj.len());
-    }
-    drop(lists);
     let g = Graph {
         ptr,
         adj,
@@ -454,6 +528,7 @@ pub fn nested_dissection(
 
 #[cfg(test)]
 mod tests {
+    use super::super::ordering::consecutive_supervariables;
     use super::*;
     use faer::sparse::Pair;
 
