@@ -1,7 +1,13 @@
 //! A/B timing of the sparse eigen-solver on a mesh (reference steel, 0.7 mm).
 //!
 //! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering amd|node]
-//! [--block B] [--rayon] [--modes N]`
+//! [--block B] [--rayon] [--modes N] [--factor-only [--no-split] [--repeat R]]`
+//!
+//! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
+//! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
+//! medians of wall and process CPU time), with the factorisation split at the top separator
+//! (the default for nested dissection on large models) and without it (`--no-split`: only
+//! without).
 use std::time::Instant;
 
 use fem::constraint::Fix;
@@ -42,7 +48,8 @@ fn main() {
                 params.n_modes = args[i + 1].parse().expect("modes");
                 i += 1;
             }
-            "--factor-only" => {}
+            "--factor-only" | "--no-split" => {}
+            "--repeat" => i += 1,
             "--rayon" => params.par = fem::faer::Par::rayon(0),
             a => panic!("unknown argument {a}"),
         }
@@ -64,27 +71,17 @@ fn main() {
         params.require_definite = true;
     }
     if args.iter().any(|a| a == "--factor-only") {
-        use fem::eigen::{FactorKind, ShiftedSymbolic};
-        let (k, m) = (sys.k.as_ref(), sys.m.as_ref());
-        let t = Instant::now();
-        let sym = ShiftedSymbolic::new(k, m, &params.ordering).expect("symbolic");
-        println!(
-            "symbolic {:.3} s, nnz(L) {}",
-            t.elapsed().as_secs_f64(),
-            sym.nnz_l()
-        );
-        for (sigma, kind) in [
-            (0.0, FactorKind::Llt),
-            (1.006e4, FactorKind::Lblt),
-            (1.006e4, FactorKind::Ldlt),
-        ] {
-            let t = Instant::now();
-            let f = sym.factor(k, m, sigma, kind, 1e-13, params.par);
-            println!(
-                "{kind:?} at {sigma}: {:.3} s, inertia {:?}",
-                t.elapsed().as_secs_f64(),
-                f.map(|f| f.inertia())
-            );
+        let repeat: usize = args
+            .iter()
+            .position(|a| a == "--repeat")
+            .map_or(3, |p| args[p + 1].parse().expect("repeat"));
+        let modes: &[bool] = if args.iter().any(|a| a == "--no-split") {
+            &[false]
+        } else {
+            &[false, true]
+        };
+        for &split in modes {
+            factor_bench(sys.k.as_ref(), sys.m.as_ref(), &params, split, repeat);
         }
         return;
     }
@@ -113,5 +110,91 @@ fn main() {
         f.orthogonalization_time.as_secs_f64(),
         f.ritz_time.as_secs_f64(),
         t_sol.as_secs_f64()
+    );
+}
+
+/// Process CPU time (user + system) from `/proc/self/stat`, in seconds (0 if unavailable).
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // fields after the parenthesised command name: state is field 3, utime 14, stime 15
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| {
+        f.get(i - 3)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    (ticks(14) + ticks(15)) / 100.0
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn factor_bench(
+    k: fem::faer::sparse::SparseColMatRef<'_, usize, f64>,
+    m: fem::faer::sparse::SparseColMatRef<'_, usize, f64>,
+    params: &EigenParams,
+    split: bool,
+    repeat: usize,
+) {
+    use fem::eigen::{FactorKind, ShiftedSymbolic};
+    let t = Instant::now();
+    let threshold = split.then_some(0);
+    let sym = ShiftedSymbolic::new_with_split(k, m, &params.ordering, threshold).expect("symbolic");
+    println!(
+        "[{}] symbolic {:.3} s, nnz(L) {}, flops {:.3e}, split {:?}, split flops {:?}",
+        if split { "split" } else { "unsplit" },
+        t.elapsed().as_secs_f64(),
+        sym.nnz_l(),
+        sym.flops(),
+        sym.split_sizes(),
+        sym.split_flops().map(|f| f.map(|x| format!("{x:.3e}")))
+    );
+    for (sigma, kind) in [
+        (0.0, FactorKind::Llt),
+        (1.006e4, FactorKind::Lblt),
+        (1.006e4, FactorKind::Ldlt),
+    ] {
+        let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+        let mut info = String::new();
+        for _ in 0..repeat {
+            let (t, c) = (Instant::now(), cpu_seconds());
+            let f = sym.factor(k, m, sigma, kind, 1e-13, params.par);
+            wall.push(t.elapsed().as_secs_f64());
+            cpu.push(cpu_seconds() - c);
+            info = format!(
+                "{:?}",
+                f.as_ref().map(|f| (f.inertia().negative, f.is_split()))
+            );
+        }
+        println!(
+            "  {kind:?} at {sigma}: wall {:.3} s (runs {:.3?}), cpu {:.2} s, (negative, split) {info}",
+            median(wall.clone()),
+            wall,
+            median(cpu)
+        );
+    }
+    let f = sym
+        .factor(k, m, 0.0, FactorKind::Llt, 1e-13, params.par)
+        .expect("factor");
+    let n = k.nrows();
+    let b = fem::faer::Mat::<f64>::from_fn(n, 6, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
+    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+    for _ in 0..repeat.max(5) {
+        let mut x = b.clone();
+        let (t, c) = (Instant::now(), cpu_seconds());
+        f.solve_in_place(x.as_mut(), params.par);
+        wall.push(t.elapsed().as_secs_f64());
+        cpu.push(cpu_seconds() - c);
+    }
+    println!(
+        "  6-column solve: wall {:.1} ms ({:.1} ms per vector), cpu {:.0} ms",
+        1e3 * median(wall.clone()),
+        1e3 * median(wall) / 6.0,
+        1e3 * median(cpu)
     );
 }

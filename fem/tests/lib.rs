@@ -13,3 +13,4 @@ mod msh;
 mod nested;
 mod plate_benchmarks;
 mod reduce;
+mod split;

@@ -36,6 +36,9 @@ use faer::{Conj, MatMut, Par, Side};
 
 use super::EigenError;
 
+#[path = "split.rs"]
+mod split;
+
 /// Fill-reducing ordering used by the symbolic analysis.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
@@ -93,6 +96,7 @@ pub struct ShiftedSymbolic {
     flops: f64,
     n_supernodes: usize,
     time: Duration,
+    split: Option<split::SplitSymbolic>,
 }
 
 fn check_lower(a: SparseColMatRef<'_, usize, f64>, name: &'static str) -> Result<(), EigenError> {
@@ -158,6 +162,32 @@ impl ShiftedSymbolic {
         k: SparseColMatRef<'_, usize, f64>,
         m: SparseColMatRef<'_, usize, f64>,
         ordering: &Ordering,
+    ) -> Result<Self, EigenError> {
+        let split = matches!(ordering, Ordering::NestedDissection).then_some(Self::SPLIT_MIN_DOFS);
+        Self::new_with_split(k, m, ordering, split)
+    }
+
+    /// Smallest model (DOFs) for which [`Self::new`] factors `K − σM` split at the top
+    /// separator of its nested-dissection ordering (see [`Self::new_with_split`]).
+    pub const SPLIT_MIN_DOFS: usize = 20_000;
+
+    /// As [`Self::new`], with an explicit choice of the split factorisation: with
+    /// `split_min_dofs = Some(t)` and `n ≥ t`, the top separator of the elimination tree is
+    /// found and, if it splits the rest into two halves of balanced size (the smaller at least a
+    /// quarter) with at most 4000 separator DOFs, every [`Self::factor`] factors the two halves
+    /// `A[h∪S, h∪S]` concurrently (one core each) and the separator's Schur complement densely;
+    /// the solves run the halves' triangular passes concurrently too (formulas, inertia and
+    /// stability in `split.rs`). `None` (or no balanced split) keeps the single supernodal
+    /// factorisation. [`Self::new`] uses `Some(SPLIT_MIN_DOFS)` for
+    /// [`Ordering::NestedDissection`] and `None` otherwise.
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn new_with_split(
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        ordering: &Ordering,
+        split_min_dofs: Option<usize>,
     ) -> Result<Self, EigenError> {
         let t0 = Instant::now();
         let n = check_pencil(k, m)?;
@@ -247,6 +277,10 @@ impl ShiftedSymbolic {
             }
             SymbolicCholeskyRaw::Simplicial(s) => (s.len_val(), f64::NAN, 0),
         };
+        let split = match split_min_dofs {
+            Some(t) if n >= t => split::SplitSymbolic::new(&pattern, &perm_fwd, &symbolic)?,
+            _ => None,
+        };
         Ok(Self {
             n,
             pattern,
@@ -258,6 +292,7 @@ impl ShiftedSymbolic {
             flops,
             n_supernodes,
             time: t0.elapsed(),
+            split,
         })
     }
 
@@ -285,6 +320,17 @@ impl ShiftedSymbolic {
     /// The fill-reducing permutation: new position `i` holds original DOF `perm()[i]`.
     pub fn perm(&self) -> &[usize] {
         &self.perm_fwd
+    }
+    /// `Some([n₀, n₁, s])` if [`Self::factor`] splits at the top separator: the sizes of the
+    /// two halves and of the separator.
+    pub fn split_sizes(&self) -> Option<[usize; 3]> {
+        self.split.as_ref().map(|s| s.sizes())
+    }
+    /// `Some([f₀, f₁, f_S])` for a split factorisation: the flop counts (as [`Self::flops`]) of
+    /// the two halves' sparse factors, each including its copy of the separator block, and
+    /// `s³/3` of the dense Schur complement.
+    pub fn split_flops(&self) -> Option<[f64; 3]> {
+        self.split.as_ref().map(|s| s.flops())
     }
     /// Non-zeros of the lower triangle of `K − σM` (union pattern).
     pub fn nnz_a(&self) -> usize {
@@ -345,6 +391,32 @@ impl ShiftedSymbolic {
             }
         }
         let max_diag = diag.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        if let Some(sp) = &self.split {
+            let out = sp.factor(
+                a.as_ref(),
+                &diag,
+                max_diag,
+                &self.perm_fwd,
+                sigma,
+                kind,
+                pivot_tolerance,
+                par,
+            )?;
+            if let split::SplitOutcome::Done(sf) = out {
+                return Ok(ShiftedFactor {
+                    sym: self,
+                    sigma,
+                    kind,
+                    values: Vec::new(),
+                    lblt: None,
+                    inertia: sf.inertia,
+                    min_pivot_ratio: sf.min_pivot_ratio,
+                    min_pivot_dof: sf.min_pivot_dof,
+                    time: t0.elapsed(),
+                    split: Some(*sf),
+                });
+            }
+        }
         let sym = &self.symbolic;
         let mut req = vec![
             sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
@@ -427,6 +499,7 @@ impl ShiftedSymbolic {
             min_pivot_ratio: f64::INFINITY,
             min_pivot_dof: 0,
             time: Duration::ZERO,
+            split: None,
         };
         f.scan_pivots(&diag, max_diag, pivot_tolerance)?;
         f.time = t0.elapsed();
@@ -453,6 +526,7 @@ pub struct ShiftedFactor<'a> {
     min_pivot_ratio: f64,
     min_pivot_dof: usize,
     time: Duration,
+    split: Option<split::SplitFactor>,
 }
 
 impl<'a> ShiftedFactor<'a> {
@@ -464,7 +538,10 @@ impl<'a> ShiftedFactor<'a> {
     pub fn shift(&self) -> f64 {
         self.sigma
     }
-    /// The kind of factorisation.
+    /// The kind of factorisation asked for. A split factorisation (see
+    /// [`ShiftedSymbolic::new_with_split`]) of kind [`FactorKind::Lblt`] factors the halves by
+    /// `LDLᵀ` without pivoting and the separator by dense Bunch–Kaufman `LBLᵀ` (it falls back
+    /// to the unsplit intranode `LBLᵀ` on a zero or tiny pivot).
     pub fn kind(&self) -> FactorKind {
         self.kind
     }
@@ -479,6 +556,10 @@ impl<'a> ShiftedFactor<'a> {
     /// Wall time of the numeric factorisation (refill included).
     pub fn time(&self) -> Duration {
         self.time
+    }
+    /// Whether this factorisation is split at the top separator.
+    pub fn is_split(&self) -> bool {
+        self.split.is_some()
     }
 
     fn scan_pivots(&mut self, diag: &[f64], max_diag: f64, tol: f64) -> Result<(), EigenError> {
@@ -579,6 +660,10 @@ impl<'a> ShiftedFactor<'a> {
 
     /// Overwrites `rhs` (`n × k`) with `(K − σM)⁻¹ rhs`; all columns in one pass over `L`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, f64>, par: Par) {
+        if let (Some(sp), Some(sf)) = (&self.sym.split, &self.split) {
+            sp.solve_in_place(sf, rhs, &self.sym.perm_fwd, par);
+            return;
+        }
         let mut mem = MemBuffer::new(self.solve_scratch(rhs.ncols(), par));
         let stack = MemStack::new(&mut mem);
         let sym = &self.sym.symbolic;

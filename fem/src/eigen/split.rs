@@ -1,0 +1,1032 @@
+//! Factorisation of `A = K − σM` split at the top separator, the two halves factored
+//! concurrently (one core each).
+//!
+//! # Block formulas
+//! In a nested-dissection order the top separator `S` is numbered last and no entry couples
+//! the two parts below it (`h = 1, 2`):
+//!
+//! ```text
+//!     ⎡ A₁₁  0    A₁S ⎤        ⎡ L₁₁  0    0  ⎤
+//! A = ⎢ 0    A₂₂  A₂S ⎥ = L D Lᵀ,  L = ⎢ 0    L₂₂  0  ⎥,  D = diag(D₁, D₂, D_S)
+//!     ⎣ AS₁  AS₂  ASS ⎦        ⎣ LS₁  LS₂  L_S⎦
+//! ```
+//!
+//! (`D = I` for `LLᵀ`). Each `B_h = A[h∪S, h∪S]` is a principal submatrix of `A`; its
+//! supernodal factor (faer, [`FactorKind::Llt`] or `LDLᵀ` without pivoting) is
+//! `B_h = [L_hh 0; LS_h L⁽ʰ⁾] diag(D_h, D⁽ʰ⁾) [..]ᵀ` with the **same** `L_hh`, `D_h`, `LS_h` as the
+//! factor of `A` (the first `n_h` pivots of `B_h` are those of `A_hh`) and
+//! `G_h := L⁽ʰ⁾ D⁽ʰ⁾ L⁽ʰ⁾ᵀ = A_SS − LS_h D_h LS_hᵀ = A_SS − A_Sh A_hh⁻¹ A_hS`. The Schur complement
+//! of `A` is therefore
+//!
+//! `Ŝ = A_SS − Σ_h A_Sh A_hh⁻¹ A_hS = G₁ + G₂ − A_SS = L_S D_S L_Sᵀ`,
+//!
+//! an `s × s` dense matrix factored by faer's dense `LLᵀ` (positive definite shifts) or
+//! Bunch–Kaufman `LBLᵀ` with partial diagonal pivoting (indefinite shifts).
+//!
+//! **Solve** `A x = b` (block elimination): with `y_h = L_hh⁻¹ b_h` (forward, the halves
+//! concurrently), `A_Sh A_hh⁻¹ b_h = LS_h y_h`, so
+//!
+//! `Ŝ x_S = b_S − LS₁ y₁ − LS₂ y₂` (dense), then
+//! `x_h = A_hh⁻¹ (b_h − A_hS x_S) = L_hh⁻ᵀ (D_h⁻¹ y_h − LS_hᵀ x_S)` (backward, concurrently).
+//!
+//! Both triangular passes run over the supernodes of `B_h` with the `S × S` block of its factor
+//! overwritten by the identity (`L⁽ʰ⁾ = I`, `D⁽ʰ⁾ = I`): the forward pass on `[b_h; 0]` leaves
+//! `[y_h; −LS_h y_h]`, the backward pass on `[D_h⁻¹ y_h; x_S]` leaves `[x_h; x_S]`, and the
+//! supernodes that hold only separator columns are skipped.
+//!
+//! **Inertia** (Haynsworth's additivity, E. V. Haynsworth, *Linear Algebra Appl.* 1 (1968)
+//! 73–81): `In(A) = In(A₁₁) + In(A₂₂) + In(Ŝ)`, read from the first `n_h` pivots of each `B_h` and
+//! from the blocks of `Ŝ`'s `LBLᵀ`. The tiny-pivot test of the unsplit path is applied to the same
+//! pivots (those of `A_hh` are identical, and so are those of `Ŝ` for `LLᵀ`), naming the original
+//! DOF.
+//!
+//! # Stability
+//! The halves' factors are ordinary Cholesky factors of principal submatrices of `A`, so they
+//! carry Cholesky's backward error `|ΔB_h| ≤ γ_{c}|L̂||L̂ᵀ|` (Higham, *Accuracy and Stability
+//! of Numerical Algorithms*, 2nd ed., SIAM 2002, Theorem 10.3 and §10.1.1). The only new operations
+//! are forming `G_h = L⁽ʰ⁾L⁽ʰ⁾ᵀ` and `G₁ + G₂ − A_SS`; for a positive definite `A`,
+//! `0 ≼ Ŝ ≼ G_h ≼ A_SS`, so `‖G_h‖₂ ≤ ‖A_SS‖₂` and the rounding error of these sums is
+//! `O(ε‖A_SS‖) ≤ O(ε‖A‖)`: it is a perturbation of `A_SS` (of `A`) of the same order as the
+//! backward error of plain Cholesky (Higham, Theorem 10.4: `‖ΔA‖₂ ≤ c n² ε ‖A‖₂`), and `Ŝ`'s dense
+//! Cholesky adds its own `O(ε‖Ŝ‖)`. The computed factor is thus the exact factor of `A + ΔA` with
+//! `‖ΔA‖ = O(ε‖A‖)`, as for the unsplit factorisation. For an indefinite shift the halves use
+//! `LDLᵀ` without pivoting (as Bathe's SSPACE and most FE Sturm checks do, *Finite Element
+//! Procedures*, §11.4.3): faer's intranode Bunch–Kaufman would permute inside supernodes, which can
+//! mix half and separator columns in one supernode and make the `S` block hard to extract. That
+//! carries no stability bound (Higham §11.1); a zero or tiny pivot on that path therefore falls
+//! back to the unsplit intranode `LBLᵀ` when `LBLᵀ` was asked for.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::{LdltError, LdltRegularization};
+use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::linalg::matmul::triangular::BlockStructure;
+use faer::perm::PermRef;
+use faer::prelude::{Reborrow, ReborrowMut};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::sparse::{Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
+
+use super::{FactorKind, Inertia};
+use crate::eigen::EigenError;
+
+/// Largest separator handled densely (`s² · 8` bytes per dense block).
+pub(super) const MAX_SEPARATOR: usize = 4000;
+/// Smallest admissible fraction of the non-separator columns in the smaller half.
+pub(super) const MIN_HALF_FRACTION: f64 = 0.25;
+
+/// One half `B_h = A[h∪S, h∪S]`: its columns, pattern, refill map and symbolic factor.
+#[derive(Debug)]
+struct HalfSymbolic {
+    /// ND positions (in `A`'s permuted order) of the half's own columns, ascending.
+    pos: Vec<usize>,
+    /// `S_h`: separator-local indices of the separator nodes coupled to the half (ascending);
+    /// `B_h = A[h∪S_h, h∪S_h]`, its local column `n_h + k` is separator node `sep[k]`.
+    sep: Vec<usize>,
+    pattern: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    /// For each pair of `pattern`'s construction, the index into the values of `A`'s lower
+    /// triangle (the union pattern of [`super::ShiftedSymbolic`]).
+    src: Vec<usize>,
+    symbolic: SymbolicCholesky<usize>,
+    flops: f64,
+    /// Index into the refill values of one contribution to the first separator diagonal entry
+    /// `B_h[n_h, n_h]`, when the separator is exactly the last supernode of `B_h` (see
+    /// [`SplitSymbolic::factor_half`]: `G_h` is then read off faer's assembly, unfactored).
+    stop_at: Option<usize>,
+}
+
+/// Symbolic split of `A` at its top separator.
+#[derive(Debug)]
+pub(super) struct SplitSymbolic {
+    n: usize,
+    ns: usize,
+    halves: [HalfSymbolic; 2],
+    /// Entries of `A_SS`: (index into `A`'s values, row, col) with row ≥ col, separator-local.
+    ass: Vec<(usize, usize, usize)>,
+}
+
+fn supernodal(sym: &SymbolicCholesky<usize>) -> Option<&SymbolicSupernodalCholesky<usize>> {
+    match sym.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => Some(s),
+        SymbolicCholeskyRaw::Simplicial(_) => None,
+    }
+}
+
+fn flops_of(s: &SymbolicSupernodalCholesky<usize>) -> f64 {
+    let (begin, end, pat) = (s.supernode_begin(), s.supernode_end(), s.nnz_per_super());
+    let mut flops = 0.0;
+    for sn in 0..s.n_supernodes() {
+        let nc = end[sn] - begin[sn];
+        let nr = nc + pat[sn];
+        for jl in 0..nc {
+            let c = (nr - jl) as f64;
+            flops += c * c;
+        }
+    }
+    flops
+}
+
+impl SplitSymbolic {
+    /// Finds the top separator in the supernodal elimination tree of `sym` (the chain of
+    /// supernodes from the root down to the first one with two or more children), groups the
+    /// subtrees below it into two halves of balanced size, and builds the halves' symbolic
+    /// factors. `None` if there is no balanced split with a separator of at most
+    /// [`MAX_SEPARATOR`] columns.
+    pub(super) fn new(
+        pattern: &SymbolicSparseColMat<usize>,
+        perm_fwd: &[usize],
+        sym: &SymbolicCholesky<usize>,
+    ) -> Result<Option<Self>, EigenError> {
+        let n = perm_fwd.len();
+        let Some(s) = supernodal(sym) else {
+            return Ok(None);
+        };
+        let ns_super = s.n_supernodes();
+        if ns_super < 3 {
+            return Ok(None);
+        }
+        let (begin, end) = (s.supernode_begin(), s.supernode_end());
+        let (cpr, nps, rows) = (s.col_ptr_for_row_idx(), s.nnz_per_super(), s.row_idx());
+        let mut col2sn = vec![0usize; n];
+        for sn in 0..ns_super {
+            col2sn[begin[sn]..end[sn]].fill(sn);
+        }
+        // supernodal elimination tree: parent = supernode of the first off-diagonal row
+        let parent: Vec<usize> = (0..ns_super)
+            .map(|sn| {
+                rows[cpr[sn]..][..nps[sn]]
+                    .iter()
+                    .min()
+                    .map_or(usize::MAX, |&r| col2sn[r])
+            })
+            .collect();
+        let mut n_children = vec![0usize; ns_super];
+        let mut roots = Vec::new();
+        for (sn, &p) in parent.iter().enumerate() {
+            if p == usize::MAX {
+                roots.push(sn);
+            } else if p <= sn {
+                return Ok(None); // not a topological order (never for faer's symbolic)
+            } else {
+                n_children[p] += 1;
+            }
+        }
+        // descend the chain from the single root
+        if roots.len() != 1 {
+            return Ok(None);
+        }
+        let mut c = roots[0];
+        while n_children[c] == 1 {
+            // the single child of c
+            let Some(ch) = (0..c).rev().find(|&q| parent[q] == c) else {
+                return Ok(None);
+            };
+            c = ch;
+        }
+        if n_children[c] < 2 {
+            return Ok(None);
+        }
+        let sep_begin = begin[c];
+        let ns = n - sep_begin;
+        if ns > MAX_SEPARATOR {
+            return Ok(None);
+        }
+        // every supernode below c descends from one child of c (`top`)
+        let mut top = vec![usize::MAX; c];
+        for sn in (0..c).rev() {
+            top[sn] = if parent[sn] == c { sn } else { top[parent[sn]] };
+        }
+        let mut size = vec![0usize; c];
+        for sn in 0..c {
+            if top[sn] == usize::MAX {
+                return Ok(None);
+            }
+            size[top[sn]] += end[sn] - begin[sn];
+        }
+        let mut subtrees: Vec<usize> = (0..c).filter(|&sn| parent[sn] == c).collect();
+        subtrees.sort_by(|&a, &b| size[b].cmp(&size[a]).then(a.cmp(&b)));
+        let mut bin = vec![0u8; c];
+        let mut load = [0usize; 2];
+        for &t in &subtrees {
+            let h = usize::from(load[1] < load[0]);
+            bin[t] = h as u8;
+            load[h] += size[t];
+        }
+        if (load[0].min(load[1]) as f64) < MIN_HALF_FRACTION * sep_begin as f64 {
+            return Ok(None);
+        }
+        // ND position -> (half, local index); separator positions are local n_h + (p − sep_begin)
+        let mut half_of = vec![2u8; n];
+        let mut local = vec![0usize; n];
+        let mut pos: [Vec<usize>; 2] = [Vec::with_capacity(load[0]), Vec::with_capacity(load[1])];
+        for p in 0..sep_begin {
+            let h = bin[top[col2sn[p]]];
+            half_of[p] = h;
+            local[p] = pos[h as usize].len();
+            pos[h as usize].push(p);
+        }
+        let mut inv = vec![0usize; n];
+        for (i, &f) in perm_fwd.iter().enumerate() {
+            inv[f] = i;
+        }
+        let nh = [pos[0].len(), pos[1].len()];
+        let pat = pattern.as_ref();
+        // S_h: the separator nodes coupled to half h (no other row of U_h is non-zero)
+        let mut coupled = [vec![false; ns], vec![false; ns]];
+        for j in 0..n {
+            for &i in &pat.row_idx()[pat.col_range(j)] {
+                let (p, q) = (inv[i], inv[j]);
+                match (half_of[p], half_of[q]) {
+                    (2, 2) => {}
+                    (2, h) => coupled[h as usize][p - sep_begin] = true,
+                    (h, 2) => coupled[h as usize][q - sep_begin] = true,
+                    (a, b) if a != b => return Ok(None), // the halves are coupled
+                    _ => {}
+                }
+            }
+        }
+        let mut sloc = [vec![usize::MAX; ns], vec![usize::MAX; ns]];
+        let mut sep: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+        for h in 0..2 {
+            for si in 0..ns {
+                if coupled[h][si] {
+                    sloc[h][si] = nh[h] + sep[h].len();
+                    sep[h].push(si);
+                }
+            }
+        }
+        let mut pairs: [Vec<Pair<usize, usize>>; 2] = [Vec::new(), Vec::new()];
+        let mut src: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+        let mut ass = Vec::new();
+        for j in 0..n {
+            for e in pat.col_range(j) {
+                let i = pat.row_idx()[e];
+                let (p, q) = (inv[i], inv[j]);
+                let (hp, hq) = (half_of[p], half_of[q]);
+                if (hp, hq) == (2, 2) {
+                    let (a, b) = (p - sep_begin, q - sep_begin);
+                    ass.push((e, a.max(b), a.min(b)));
+                    for h in 0..2 {
+                        let (la, lb) = (sloc[h][a], sloc[h][b]);
+                        if la != usize::MAX && lb != usize::MAX {
+                            pairs[h].push(Pair::new(la.max(lb), la.min(lb)));
+                            src[h].push(e);
+                        }
+                    }
+                } else {
+                    let h = if hp == 2 { hq } else { hp } as usize;
+                    let loc = |p: usize, hp: u8| {
+                        if hp == 2 {
+                            sloc[h][p - sep_begin]
+                        } else {
+                            local[p]
+                        }
+                    };
+                    let (lp, lq) = (loc(p, hp), loc(q, hq));
+                    pairs[h].push(Pair::new(lp.max(lq), lp.min(lq)));
+                    src[h].push(e);
+                }
+            }
+        }
+        let [pos0, pos1] = pos;
+        let [pairs0, pairs1] = pairs;
+        let [src0, src1] = src;
+        let [sep0, sep1] = sep;
+        let (h0, h1) = rayon::join(
+            || HalfSymbolic::new(pos0, sep0, pairs0, src0),
+            || HalfSymbolic::new(pos1, sep1, pairs1, src1),
+        );
+        Ok(Some(Self {
+            n,
+            ns,
+            halves: [h0?, h1?],
+            ass,
+        }))
+    }
+
+    /// `[n₀, n₁, s]`: the halves' own sizes and the separator size.
+    pub(super) fn sizes(&self) -> [usize; 3] {
+        [self.halves[0].pos.len(), self.halves[1].pos.len(), self.ns]
+    }
+
+    /// Flop counts `Σ c_j²` of the two halves' sparse factors and of the dense `s³/3`.
+    pub(super) fn flops(&self) -> [f64; 3] {
+        let s = self.ns as f64;
+        [self.halves[0].flops, self.halves[1].flops, s * s * s / 3.0]
+    }
+}
+
+impl HalfSymbolic {
+    fn new(
+        pos: Vec<usize>,
+        sep: Vec<usize>,
+        pairs: Vec<Pair<usize, usize>>,
+        src: Vec<usize>,
+    ) -> Result<Self, EigenError> {
+        let ns = sep.len();
+        let m = pos.len() + ns;
+        let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m, m, &pairs)
+            .map_err(|e| EigenError::Factorization(format!("pattern of a split half: {e:?}")))?;
+        let fwd: Vec<usize> = (0..m).collect();
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.as_ref(),
+            Side::Lower,
+            SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &fwd, m)),
+            params,
+        )
+        .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky of a half: {e:?}")))?;
+        let nh = pos.len();
+        let sn = supernodal(&symbolic);
+        let flops = sn.map_or(f64::NAN, flops_of);
+        let last_is_separator = sn.is_some_and(|s| {
+            let k = s.n_supernodes();
+            ns > 0 && k > 0 && s.supernode_begin()[k - 1] == nh && s.supernode_end()[k - 1] == m
+        });
+        let stop_at = if last_is_separator {
+            pairs.iter().position(|p| p.row == nh && p.col == nh)
+        } else {
+            None
+        };
+        Ok(Self {
+            pos,
+            sep,
+            pattern,
+            argsort,
+            src,
+            symbolic,
+            flops,
+            stop_at,
+        })
+    }
+
+    fn sn(&self) -> &SymbolicSupernodalCholesky<usize> {
+        supernodal(&self.symbolic).expect("forced supernodal")
+    }
+}
+
+/// Why a half's sparse factorisation stopped (local index in `B_h`).
+enum HalfFail {
+    NotPositive(usize),
+    Zero(usize),
+    Other(EigenError),
+}
+
+/// Numeric factor of one half, with `L⁽ʰ⁾` replaced by the identity.
+#[derive(Debug)]
+struct HalfNumeric {
+    values: Vec<f64>,
+}
+
+/// Dense factor of the Schur complement `Ŝ`.
+#[derive(Debug)]
+enum DenseSchur {
+    /// `Ŝ = L Lᵀ`, `L` in the lower triangle.
+    Llt(Mat<f64>),
+    /// `P Ŝ Pᵀ = L B Lᵀ` (faer's Bunch–Kaufman): unit `L` below the diagonal, `B`'s diagonal on it.
+    Lblt {
+        l: Mat<f64>,
+        subdiag: faer::diag::Diag<f64>,
+        fwd: Vec<usize>,
+        inv: Vec<usize>,
+    },
+}
+
+/// A split numeric factorisation.
+#[derive(Debug)]
+pub(super) struct SplitFactor {
+    halves: [HalfNumeric; 2],
+    schur: DenseSchur,
+    /// the halves were factored by `LDLᵀ` (unit `L`, `D` on the diagonal)
+    ldlt: bool,
+    pub(super) inertia: Inertia,
+    pub(super) min_pivot_ratio: f64,
+    pub(super) min_pivot_dof: usize,
+}
+
+/// Running inertia and smallest pivot ratio, as in the unsplit path.
+struct PivotScan<'d> {
+    diag: &'d [f64],
+    floor: f64,
+    inertia: Inertia,
+    worst: (f64, usize, f64),
+}
+
+impl PivotScan<'_> {
+    fn count(&mut self, p: f64) {
+        if p < 0.0 {
+            self.inertia.negative += 1;
+        } else if p > 0.0 {
+            self.inertia.positive += 1;
+        } else {
+            self.inertia.zero += 1;
+        }
+    }
+    fn ratio(&mut self, ev: f64, orig: usize) {
+        let r = ev.abs() / self.diag[orig].abs().max(self.floor).max(f64::MIN_POSITIVE);
+        if r < self.worst.0 || !ev.is_finite() {
+            self.worst = (if ev.is_finite() { r } else { 0.0 }, orig, ev);
+        }
+    }
+    fn one(&mut self, p: f64, orig: usize) {
+        self.count(p);
+        self.ratio(p, orig);
+    }
+    /// 2×2 block `[a sd; sd c]`: eigenvalue signs from the determinant and trace.
+    fn two(&mut self, a: f64, c: f64, sd: f64, orig: [usize; 2]) {
+        let det = a * c - sd * sd;
+        let half = 0.5 * (a + c);
+        let disc = (0.25 * (a - c) * (a - c) + sd * sd).sqrt();
+        let (e1, e2) = (half - disc, half + disc);
+        if det < 0.0 {
+            self.inertia.negative += 1;
+            self.inertia.positive += 1;
+        } else {
+            self.count(e1);
+            self.count(e2);
+        }
+        self.ratio(e1, orig[0]);
+        self.ratio(e2, orig[1]);
+    }
+}
+
+/// Outcome of [`SplitSymbolic::factor`].
+pub(super) enum SplitOutcome {
+    /// The split factor.
+    Done(Box<SplitFactor>),
+    /// Use the unsplit path (an `LDLᵀ` breakdown where `LBLᵀ` was asked for).
+    Fallback,
+}
+
+impl SplitSymbolic {
+    fn factor_half(
+        &self,
+        h: usize,
+        a_val: &[f64],
+        ldlt: bool,
+    ) -> Result<(HalfNumeric, Vec<f64>, Mat<f64>, f64), HalfFail> {
+        let half = &self.halves[h];
+        let nh = half.pos.len();
+        let ns = half.sep.len();
+        let mut vals: Vec<f64> = half.src.iter().map(|&e| a_val[e]).collect();
+        if let Some(k) = half.stop_at {
+            vals[k] = f64::NAN;
+        }
+        let b = SparseColMat::new_from_argsort(half.pattern.clone(), &half.argsort, &vals)
+            .map_err(|e| {
+                HalfFail::Other(EigenError::Factorization(format!(
+                    "refill of a half: {e:?}"
+                )))
+            })?;
+        let sym = &half.symbolic;
+        let par = Par::Seq;
+        let req = if ldlt {
+            sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
+        } else {
+            sym.factorize_numeric_llt_scratch::<f64>(par, Default::default())
+        };
+        let mut mem = MemBuffer::try_new(req).map_err(|_| {
+            HalfFail::Other(EigenError::Factorization(
+                "out of memory for a half's factorisation".into(),
+            ))
+        })?;
+        let stack = MemStack::new(&mut mem);
+        let mut values = vec![0.0f64; sym.len_val()];
+        if ldlt {
+            let r = sym.factorize_numeric_ldlt::<f64>(
+                &mut values,
+                b.as_ref(),
+                Side::Lower,
+                LdltRegularization::default(),
+                par,
+                stack,
+                Default::default(),
+            );
+            match (r, half.stop_at) {
+                (Err(LdltError::ZeroPivot { index }), Some(_)) if index == nh => {}
+                (Err(LdltError::ZeroPivot { index }), _) => return Err(HalfFail::Zero(index)),
+                (Ok(_), Some(_)) => return Err(HalfFail::Zero(nh)),
+                (Ok(_), None) => {}
+            }
+        } else {
+            let r = sym.factorize_numeric_llt::<f64>(
+                &mut values,
+                b.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                par,
+                stack,
+                Default::default(),
+            );
+            match (r, half.stop_at) {
+                (Err(LltError::NonPositivePivot { index }), Some(_)) if index == nh => {}
+                (Err(LltError::NonPositivePivot { index }), _) => {
+                    return Err(HalfFail::NotPositive(index));
+                }
+                (Ok(_), Some(_)) => return Err(HalfFail::Zero(nh)),
+                (Ok(_), None) => {}
+            }
+        }
+        drop(b);
+        // pivots of A_hh, L⁽ʰ⁾ extracted and replaced by the identity
+        let s = half.sn();
+        let (begin, end) = (s.supernode_begin(), s.supernode_end());
+        let (cpv, nps) = (s.col_ptr_for_val(), s.nnz_per_super());
+        let rows = s.row_idx();
+        let cpr = s.col_ptr_for_row_idx();
+        let mut piv = Vec::with_capacity(nh);
+        let mut lss = Mat::<f64>::zeros(ns, ns);
+        for sn in 0..s.n_supernodes() {
+            let (b0, e0) = (begin[sn], end[sn]);
+            let nc = e0 - b0;
+            let pat = &rows[cpr[sn]..][..nps[sn]];
+            let nr = nc + pat.len();
+            let blk = &mut values[cpv[sn]..cpv[sn] + nr * nc];
+            for jl in 0..nc {
+                let j = b0 + jl;
+                let col = &mut blk[jl * nr..(jl + 1) * nr];
+                if j < nh {
+                    let d = col[jl];
+                    piv.push(if ldlt { d } else { d * d });
+                    continue;
+                }
+                let js = j - nh;
+                for (r, v) in col.iter_mut().enumerate().skip(jl) {
+                    let i = if r < nc { b0 + r } else { pat[r - nc] };
+                    lss[(i - nh, js)] = *v;
+                    *v = if r == jl { 1.0 } else { 0.0 };
+                }
+            }
+        }
+        if half.stop_at.is_some() {
+            // faer stopped at the NaN on the separator's first pivot, after assembling the
+            // separator supernode: `lss` holds `G_h = A_SS − U_h` except at (0, 0), where
+            // `U_h[0,0] = Σ_c L[n_h, c]² d_c` over the half's columns c (d_c = 1 for LLᵀ).
+            let mut u00 = 0.0;
+            for sn in 0..s.n_supernodes() {
+                let (b0, e0) = (begin[sn], end[sn]);
+                if b0 >= nh {
+                    break;
+                }
+                let pat = &rows[cpr[sn]..][..nps[sn]];
+                let nc = e0 - b0;
+                let nr = nc + pat.len();
+                if let Ok(r) = pat.binary_search(&nh) {
+                    for jl in 0..nc {
+                        let col = &values[cpv[sn] + jl * nr..][..nr];
+                        let l = col[nc + r];
+                        u00 += if ldlt { l * l * col[jl] } else { l * l };
+                    }
+                }
+            }
+            lss[(0, 0)] = f64::NAN;
+            return Ok((HalfNumeric { values }, piv, lss, u00));
+        }
+        // G_h = L⁽ʰ⁾ D⁽ʰ⁾ L⁽ʰ⁾ᵀ (lower triangle)
+        let mut g = Mat::<f64>::zeros(ns, ns);
+        if ns > 0 {
+            if ldlt {
+                let mut w = lss.clone();
+                for j in 0..ns {
+                    let d = lss[(j, j)];
+                    for i in j + 1..ns {
+                        w[(i, j)] *= d;
+                    }
+                }
+                faer::linalg::matmul::triangular::matmul(
+                    g.as_mut(),
+                    BlockStructure::TriangularLower,
+                    Accum::Replace,
+                    w.as_ref(),
+                    BlockStructure::TriangularLower,
+                    lss.transpose(),
+                    BlockStructure::UnitTriangularUpper,
+                    1.0,
+                    par,
+                );
+            } else {
+                faer::linalg::matmul::triangular::matmul(
+                    g.as_mut(),
+                    BlockStructure::TriangularLower,
+                    Accum::Replace,
+                    lss.as_ref(),
+                    BlockStructure::TriangularLower,
+                    lss.transpose(),
+                    BlockStructure::TriangularUpper,
+                    1.0,
+                    par,
+                );
+            }
+        }
+        Ok((HalfNumeric { values }, piv, g, f64::NAN))
+    }
+
+    /// Numeric split factorisation of `A` (lower triangle in original order, values on the
+    /// union pattern), with the pivot checks of the unsplit path.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn factor(
+        &self,
+        a: SparseColMatRef<'_, usize, f64>,
+        diag: &[f64],
+        max_diag: f64,
+        perm_fwd: &[usize],
+        sigma: f64,
+        kind: FactorKind,
+        tol: f64,
+        par: Par,
+    ) -> Result<SplitOutcome, EigenError> {
+        let ldlt = kind != FactorKind::Llt;
+        let a_val = a.val();
+        let (r0, r1) = rayon::join(
+            || self.factor_half(0, a_val, ldlt),
+            || self.factor_half(1, a_val, ldlt),
+        );
+        let n = self.n;
+        let ns = self.ns;
+        let off = n - ns;
+        let dof_of = |h: usize, local: usize| -> usize {
+            let nh = self.halves[h].pos.len();
+            if local < nh {
+                perm_fwd[self.halves[h].pos[local]]
+            } else {
+                perm_fwd[off + self.halves[h].sep[local - nh]]
+            }
+        };
+        let mut ok = Vec::with_capacity(2);
+        for (h, r) in [r0, r1].into_iter().enumerate() {
+            match r {
+                Ok(v) => ok.push(v),
+                Err(HalfFail::Other(e)) => return Err(e),
+                Err(HalfFail::NotPositive(index)) => {
+                    // a non-positive pivot of A_hh or of G_h ≽ Ŝ: A is not positive definite
+                    return Err(EigenError::NotPositiveDefinite {
+                        dof: dof_of(h, index),
+                        shift: sigma,
+                    });
+                }
+                Err(HalfFail::Zero(index)) => {
+                    if kind == FactorKind::Ldlt && index < self.halves[h].pos.len() {
+                        return Err(EigenError::SingularMatrix {
+                            dof: dof_of(h, index),
+                            shift: sigma,
+                            pivot: 0.0,
+                        });
+                    }
+                    return Ok(SplitOutcome::Fallback);
+                }
+            }
+        }
+        let (h1, p1, mut g1, u1) = ok.pop().expect("two halves");
+        let (h0, p0, mut g0, u0) = ok.pop().expect("two halves");
+        // Ŝ = A_SS + Σ_h (G_h − A_SS) on S_h × S_h (lower triangle; S_h ascending)
+        let mut ass = Mat::<f64>::zeros(ns, ns);
+        for &(e, i, j) in &self.ass {
+            ass[(i, j)] += a_val[e];
+        }
+        let mut schur = ass.clone();
+        for (h, g, u) in [(0, &mut g0, u0), (1, &mut g1, u1)] {
+            let sep = &self.halves[h].sep;
+            if self.halves[h].stop_at.is_some() {
+                // G_h[0,0] of a half stopped at its first separator pivot: A_SS[0,0] − U_h[0,0]
+                g[(0, 0)] = ass[(sep[0], sep[0])] - u;
+            }
+            for (jl, &sj) in sep.iter().enumerate() {
+                for (il, &si) in sep.iter().enumerate().skip(jl) {
+                    schur[(si, sj)] += g[(il, jl)] - ass[(si, sj)];
+                }
+            }
+        }
+        drop((ass, g0, g1));
+        let mut g0 = schur;
+        let mut scan = PivotScan {
+            diag,
+            floor: f64::EPSILON * max_diag,
+            inertia: Inertia::default(),
+            worst: (f64::INFINITY, 0, 0.0),
+        };
+        for (h, piv) in [p0, p1].iter().enumerate() {
+            for (j, &p) in piv.iter().enumerate() {
+                scan.one(p, dof_of(h, j));
+            }
+        }
+        // both cores are free again: the dense factorisation may use them all
+        let _ = par;
+        let par = if rayon::current_num_threads() > 1 {
+            Par::rayon(0)
+        } else {
+            Par::Seq
+        };
+        let schur = if kind == FactorKind::Llt {
+            let mut mem = MemBuffer::new(
+                faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+                    ns,
+                    par,
+                    Default::default(),
+                ),
+            );
+            let r = faer::linalg::cholesky::llt::factor::cholesky_in_place(
+                g0.as_mut(),
+                LltRegularization::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            );
+            if let Err(LltError::NonPositivePivot { index }) = r {
+                return Err(EigenError::NotPositiveDefinite {
+                    dof: perm_fwd[(off + index).min(n - 1)],
+                    shift: sigma,
+                });
+            }
+            for j in 0..ns {
+                let d = g0[(j, j)];
+                scan.one(d * d, perm_fwd[off + j]);
+            }
+            DenseSchur::Llt(g0)
+        } else {
+            let mut subdiag = faer::diag::Diag::<f64>::zeros(ns);
+            let mut fwd = vec![0usize; ns];
+            let mut inv = vec![0usize; ns];
+            let mut mem = MemBuffer::new(
+                faer::linalg::cholesky::lblt::factor::cholesky_in_place_scratch::<usize, f64>(
+                    ns,
+                    par,
+                    Default::default(),
+                ),
+            );
+            let _ = faer::linalg::cholesky::lblt::factor::cholesky_in_place(
+                g0.as_mut(),
+                subdiag.as_mut(),
+                &mut fwd,
+                &mut inv,
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            );
+            let sd = subdiag.column_vector();
+            let mut j = 0;
+            while j < ns {
+                if sd[j] != 0.0 && j + 1 < ns {
+                    scan.two(
+                        g0[(j, j)],
+                        g0[(j + 1, j + 1)],
+                        sd[j],
+                        [perm_fwd[off + fwd[j]], perm_fwd[off + fwd[j + 1]]],
+                    );
+                    j += 2;
+                } else {
+                    scan.one(g0[(j, j)], perm_fwd[off + fwd[j]]);
+                    j += 1;
+                }
+            }
+            DenseSchur::Lblt {
+                l: g0,
+                subdiag,
+                fwd,
+                inv,
+            }
+        };
+        if scan.worst.0 <= tol || scan.inertia.zero > 0 {
+            if kind == FactorKind::Lblt {
+                return Ok(SplitOutcome::Fallback);
+            }
+            return Err(EigenError::SingularMatrix {
+                dof: scan.worst.1,
+                shift: sigma,
+                pivot: scan.worst.2,
+            });
+        }
+        Ok(SplitOutcome::Done(Box::new(SplitFactor {
+            halves: [h0, h1],
+            schur,
+            ldlt,
+            inertia: scan.inertia,
+            min_pivot_ratio: scan.worst.0,
+            min_pivot_dof: scan.worst.1,
+        })))
+    }
+
+    /// Forward pass of half `h` on `[b_h; 0]`: returns `[D_h⁻¹ y_h; −LS_h y_h]`.
+    fn forward(
+        &self,
+        h: usize,
+        f: &SplitFactor,
+        rhs: MatRef<'_, f64>,
+        perm_fwd: &[usize],
+    ) -> Mat<f64> {
+        let half = &self.halves[h];
+        let nh = half.pos.len();
+        let k = rhs.ncols();
+        let mut x = Mat::<f64>::zeros(nh + half.sep.len(), k);
+        for j in 0..k {
+            for (i, &p) in half.pos.iter().enumerate() {
+                x[(i, j)] = rhs[(perm_fwd[p], j)];
+            }
+        }
+        let s = half.sn();
+        let values = &f.halves[h].values;
+        let (begin, end) = (s.supernode_begin(), s.supernode_end());
+        let (cpr, cpv, nps, rows) = (
+            s.col_ptr_for_row_idx(),
+            s.col_ptr_for_val(),
+            s.nnz_per_super(),
+            s.row_idx(),
+        );
+        let max_pat = (0..s.n_supernodes()).map(|sn| nps[sn]).max().unwrap_or(0);
+        let mut tmp = Mat::<f64>::zeros(max_pat, k);
+        for sn in 0..s.n_supernodes() {
+            if begin[sn] >= nh {
+                break;
+            }
+            let nc = end[sn] - begin[sn];
+            let pat = &rows[cpr[sn]..][..nps[sn]];
+            let nr = nc + pat.len();
+            let ls = MatRef::from_column_major_slice(&values[cpv[sn]..cpv[sn] + nr * nc], nr, nc);
+            let (top, bot) = ls.split_at_row(nc);
+            let mut xt = x.as_mut().subrows_mut(begin[sn], nc);
+            if f.ldlt {
+                faer::linalg::triangular_solve::solve_unit_lower_triangular_in_place(
+                    top,
+                    xt.rb_mut(),
+                    Par::Seq,
+                );
+            } else {
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    top,
+                    xt.rb_mut(),
+                    Par::Seq,
+                );
+            }
+            let mut t = tmp.as_mut().subrows_mut(0, pat.len());
+            faer::linalg::matmul::matmul(t.rb_mut(), Accum::Replace, bot, xt.rb(), 1.0, Par::Seq);
+            for j in 0..k {
+                for (idx, &i) in pat.iter().enumerate() {
+                    x[(i, j)] -= t[(idx, j)];
+                }
+            }
+        }
+        if f.ldlt {
+            let mut i = 0;
+            for sn in 0..s.n_supernodes() {
+                if begin[sn] >= nh {
+                    break;
+                }
+                let nc = end[sn] - begin[sn];
+                let nr = nc + nps[sn];
+                for jl in 0..nc {
+                    if i < nh {
+                        let d = values[cpv[sn] + jl * nr + jl];
+                        for j in 0..k {
+                            x[(i, j)] /= d;
+                        }
+                    }
+                    i += 1;
+                }
+            }
+        }
+        x
+    }
+
+    /// Backward pass of half `h` on `x = [D_h⁻¹ y_h; x_S]`: leaves `[x_h; x_S]`.
+    fn backward(&self, h: usize, f: &SplitFactor, mut x: Mat<f64>) -> Mat<f64> {
+        let half = &self.halves[h];
+        let nh = half.pos.len();
+        let k = x.ncols();
+        let s = half.sn();
+        let values = &f.halves[h].values;
+        let (begin, end) = (s.supernode_begin(), s.supernode_end());
+        let (cpr, cpv, nps, rows) = (
+            s.col_ptr_for_row_idx(),
+            s.col_ptr_for_val(),
+            s.nnz_per_super(),
+            s.row_idx(),
+        );
+        let max_pat = (0..s.n_supernodes()).map(|sn| nps[sn]).max().unwrap_or(0);
+        let mut tmp = Mat::<f64>::zeros(max_pat, k);
+        for sn in (0..s.n_supernodes()).rev() {
+            if begin[sn] >= nh {
+                continue;
+            }
+            let nc = end[sn] - begin[sn];
+            let pat = &rows[cpr[sn]..][..nps[sn]];
+            let nr = nc + pat.len();
+            let ls = MatRef::from_column_major_slice(&values[cpv[sn]..cpv[sn] + nr * nc], nr, nc);
+            let (top, bot) = ls.split_at_row(nc);
+            let mut t = tmp.as_mut().subrows_mut(0, pat.len());
+            for j in 0..k {
+                for (idx, &i) in pat.iter().enumerate() {
+                    t[(idx, j)] = x[(i, j)];
+                }
+            }
+            let mut xt = x.as_mut().subrows_mut(begin[sn], nc);
+            faer::linalg::matmul::matmul(
+                xt.rb_mut(),
+                Accum::Add,
+                bot.transpose(),
+                t.rb(),
+                -1.0,
+                Par::Seq,
+            );
+            if f.ldlt {
+                faer::linalg::triangular_solve::solve_unit_upper_triangular_in_place(
+                    top.transpose(),
+                    xt.rb_mut(),
+                    Par::Seq,
+                );
+            } else {
+                faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+                    top.transpose(),
+                    xt.rb_mut(),
+                    Par::Seq,
+                );
+            }
+        }
+        x
+    }
+
+    /// Overwrites `rhs` (`n × k`, original DOF order) with `A⁻¹ rhs` (block formulas in the
+    /// module docs; the halves' passes concurrently).
+    pub(super) fn solve_in_place(
+        &self,
+        f: &SplitFactor,
+        mut rhs: MatMut<'_, f64>,
+        perm_fwd: &[usize],
+        par: Par,
+    ) {
+        let k = rhs.ncols();
+        let ns = self.ns;
+        let off = self.n - ns;
+        let (mut x0, mut x1) = {
+            let r = rhs.rb();
+            rayon::join(
+                || self.forward(0, f, r, perm_fwd),
+                || self.forward(1, f, r, perm_fwd),
+            )
+        };
+        let (n0, n1) = (self.halves[0].pos.len(), self.halves[1].pos.len());
+        let mut xs = Mat::<f64>::from_fn(ns, k, |i, j| rhs[(perm_fwd[off + i], j)]);
+        for (h, x, nh) in [(0, &x0, n0), (1, &x1, n1)] {
+            for j in 0..k {
+                for (kl, &si) in self.halves[h].sep.iter().enumerate() {
+                    xs[(si, j)] += x[(nh + kl, j)];
+                }
+            }
+        }
+        match &f.schur {
+            DenseSchur::Llt(l) => faer::linalg::cholesky::llt::solve::solve_in_place_with_conj(
+                l.as_ref(),
+                Conj::No,
+                xs.as_mut(),
+                par,
+                MemStack::new(&mut MemBuffer::new(StackReq::EMPTY)),
+            ),
+            DenseSchur::Lblt {
+                l,
+                subdiag,
+                fwd,
+                inv,
+            } => {
+                let mut mem = MemBuffer::new(
+                    faer::linalg::cholesky::lblt::solve::solve_in_place_scratch::<usize, f64>(
+                        ns, k, par,
+                    ),
+                );
+                faer::linalg::cholesky::lblt::solve::solve_in_place_with_conj(
+                    l.as_ref(),
+                    l.diagonal(),
+                    subdiag.as_ref(),
+                    Conj::No,
+                    PermRef::new_checked(fwd, inv, ns),
+                    xs.as_mut(),
+                    par,
+                    MemStack::new(&mut mem),
+                )
+            }
+        }
+        for (h, x, nh) in [(0, &mut x0, n0), (1, &mut x1, n1)] {
+            for j in 0..k {
+                for (kl, &si) in self.halves[h].sep.iter().enumerate() {
+                    x[(nh + kl, j)] = xs[(si, j)];
+                }
+            }
+        }
+        let (x0, x1) = rayon::join(|| self.backward(0, f, x0), || self.backward(1, f, x1));
+        for j in 0..k {
+            for (h, x) in [(0, &x0), (1, &x1)] {
+                for (i, &p) in self.halves[h].pos.iter().enumerate() {
+                    rhs[(perm_fwd[p], j)] = x[(i, j)];
+                }
+            }
+            for i in 0..ns {
+                rhs[(perm_fwd[off + i], j)] = xs[(i, j)];
+            }
+        }
+    }
+}
