@@ -1,13 +1,13 @@
 //! A/B timing of the sparse eigen-solver on a mesh (reference steel, 0.7 mm).
 //!
 //! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering amd|node]
-//! [--block B] [--rayon] [--modes N] [--factor-only [--no-split] [--repeat R]]`
+//! [--block B] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--repeat R]]`
 //!
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
 //! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
 //! medians of wall and process CPU time), with the factorisation split at the top separator
-//! (the default for nested dissection on large models) and without it (`--no-split`: only
-//! without).
+//! (opt-in, `ShiftedSymbolic::new_with_split`) and without it (`--no-split`: only without).
+//! Without `--factor-only`, `--split` runs the solver with the split factor.
 use std::time::Instant;
 
 use fem::constraint::Fix;
@@ -48,7 +48,7 @@ fn main() {
                 params.n_modes = args[i + 1].parse().expect("modes");
                 i += 1;
             }
-            "--factor-only" | "--no-split" => {}
+            "--factor-only" | "--no-split" | "--split" => {}
             "--repeat" => i += 1,
             "--rayon" => params.par = fem::faer::Par::rayon(0),
             a => panic!("unknown argument {a}"),
@@ -86,7 +86,20 @@ fn main() {
         return;
     }
     let t1 = Instant::now();
-    let sol = solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params).expect("solve");
+    let sol = if args.iter().any(|a| a == "--split") {
+        // as solve_sparse, with the factorisation split at the top separator
+        let sym = fem::eigen::ShiftedSymbolic::new_with_split(
+            sys.k.as_ref(),
+            sys.m.as_ref(),
+            &params.ordering,
+            Some(fem::eigen::ShiftedSymbolic::SPLIT_MIN_DOFS),
+        )
+        .expect("symbolic");
+        fem::eigen::solve_sparse_with_symbolic(&sym, sys.k.as_ref(), sys.m.as_ref(), &params)
+            .expect("solve")
+    } else {
+        solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params).expect("solve")
+    };
     let t_sol = t1.elapsed();
     let f = &sol.info;
     println!(

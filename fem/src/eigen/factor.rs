@@ -19,6 +19,9 @@
 //!   instead, so every pivot `d_j` is also compared with the diagonal entry `a_jj` it came from:
 //!   `|d_j| ≤ pivot_tolerance · max(|a_jj|, ε·max_i |a_ii|)` is reported as
 //!   [`EigenError::SingularMatrix`] naming the original DOF `P[j]`.
+//! * **Split factorisation** (opt-in, [`ShiftedSymbolic::new_with_split`], `split.rs`): the two
+//!   halves below the top separator factored concurrently and the separator's Schur complement
+//!   densely.
 
 use std::time::{Duration, Instant};
 
@@ -163,12 +166,13 @@ impl ShiftedSymbolic {
         m: SparseColMatRef<'_, usize, f64>,
         ordering: &Ordering,
     ) -> Result<Self, EigenError> {
-        let split = matches!(ordering, Ordering::NestedDissection).then_some(Self::SPLIT_MIN_DOFS);
-        Self::new_with_split(k, m, ordering, split)
+        Self::new_with_split(k, m, ordering, None)
     }
 
-    /// Smallest model (DOFs) for which [`Self::new`] factors `K − σM` split at the top
-    /// separator of its nested-dissection ordering (see [`Self::new_with_split`]).
+    /// Suggested smallest model (DOFs) for the split factorisation of
+    /// [`Self::new_with_split`]. Not used by [`Self::new`]: on the shared 2-core machine the
+    /// split was measured slower than the single supernodal factorisation (37k cabinet, load
+    /// average ≈ 5: `LLᵀ` 2.9 s vs 1.6 s wall, symbolic 3.0 s vs 1.1 s), so it stays opt-in.
     pub const SPLIT_MIN_DOFS: usize = 20_000;
 
     /// As [`Self::new`], with an explicit choice of the split factorisation: with
@@ -178,8 +182,7 @@ impl ShiftedSymbolic {
     /// `A[h∪S, h∪S]` concurrently (one core each) and the separator's Schur complement densely;
     /// the solves run the halves' triangular passes concurrently too (formulas, inertia and
     /// stability in `split.rs`). `None` (or no balanced split) keeps the single supernodal
-    /// factorisation. [`Self::new`] uses `Some(SPLIT_MIN_DOFS)` for
-    /// [`Ordering::NestedDissection`] and `None` otherwise.
+    /// factorisation. [`Self::new`] uses `None` (see [`Self::SPLIT_MIN_DOFS`]).
     ///
     /// # Errors
     /// As [`Self::new`].

@@ -1,5 +1,14 @@
 //! Factorisation of `A = K − σM` split at the top separator, the two halves factored
-//! concurrently (one core each).
+//! concurrently (one core each). Opt-in ([`super::ShiftedSymbolic::new_with_split`]): on the
+//! shared 2-core machine it was measured slower than the single supernodal factorisation.
+//!
+//! Where the separator rows `S_h` form exactly the last supernode of `B_h`, `G_h` is read off
+//! faer's own assembly instead of being factored and multiplied back: the first separator
+//! diagonal entry of `B_h` is set to NaN, faer's numeric factorisation stops with a pivot error
+//! at that column after it has assembled `A_SS − U_h` into the supernode (its left-looking
+//! loop), and `U_h[0,0] = Σ_c L[n_h,c]² d_c` is summed from the half's columns. Otherwise (a
+//! supernode mixing half and separator columns) `G_h = L⁽ʰ⁾D⁽ʰ⁾L⁽ʰ⁾ᵀ` is formed. Only the
+//! separator nodes coupled to half `h` (`S_h ⊆ S`) enter `B_h`: the other rows of `U_h` vanish.
 //!
 //! # Block formulas
 //! In a nested-dissection order the top separator `S` is numbered last and no entry couples
