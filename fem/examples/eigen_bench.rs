@@ -6,8 +6,9 @@
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
 //! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
 //! medians of wall and process CPU time), with the factorisation split at the top separator
-//! (opt-in, `ShiftedSymbolic::new_with_split`) and without it (`--no-split`: only without).
-//! Without `--factor-only`, `--split` runs the solver with the split factor.
+//! (`ShiftedSymbolic::new_with_split`) and without it (`--no-split`: only without). Without
+//! `--factor-only`, `--split` / `--no-split` force the solver's factor split / unsplit
+//! (default: `solve_sparse`'s choice).
 use std::time::Instant;
 
 use fem::constraint::Fix;
@@ -86,13 +87,20 @@ fn main() {
         return;
     }
     let t1 = Instant::now();
-    let sol = if args.iter().any(|a| a == "--split") {
-        // as solve_sparse, with the factorisation split at the top separator
+    let force = if args.iter().any(|a| a == "--split") {
+        Some(Some(fem::eigen::ShiftedSymbolic::SPLIT_MIN_DOFS))
+    } else if args.iter().any(|a| a == "--no-split") {
+        Some(None)
+    } else {
+        None
+    };
+    let sol = if let Some(split) = force {
+        // as solve_sparse, with the factorisation split (or not) at the top separator
         let sym = fem::eigen::ShiftedSymbolic::new_with_split(
             sys.k.as_ref(),
             sys.m.as_ref(),
             &params.ordering,
-            Some(fem::eigen::ShiftedSymbolic::SPLIT_MIN_DOFS),
+            split,
         )
         .expect("symbolic");
         fem::eigen::solve_sparse_with_symbolic(&sym, sys.k.as_ref(), sys.m.as_ref(), &params)

@@ -19,7 +19,8 @@
 //!   instead, so every pivot `d_j` is also compared with the diagonal entry `a_jj` it came from:
 //!   `|d_j| ≤ pivot_tolerance · max(|a_jj|, ε·max_i |a_ii|)` is reported as
 //!   [`EigenError::SingularMatrix`] naming the original DOF `P[j]`.
-//! * **Split factorisation** (opt-in, [`ShiftedSymbolic::new_with_split`], `split.rs`): the two
+//! * **Split factorisation** (default for nested dissection above
+//!   [`ShiftedSymbolic::SPLIT_MIN_DOFS`]; [`ShiftedSymbolic::new_with_split`], `split.rs`): the two
 //!   halves below the top separator factored concurrently and the separator's Schur complement
 //!   densely.
 
@@ -166,13 +167,16 @@ impl ShiftedSymbolic {
         m: SparseColMatRef<'_, usize, f64>,
         ordering: &Ordering,
     ) -> Result<Self, EigenError> {
-        Self::new_with_split(k, m, ordering, None)
+        let split = matches!(ordering, Ordering::NestedDissection).then_some(Self::SPLIT_MIN_DOFS);
+        Self::new_with_split(k, m, ordering, split)
     }
 
-    /// Suggested smallest model (DOFs) for the split factorisation of
-    /// [`Self::new_with_split`]. Not used by [`Self::new`]: on the shared 2-core machine the
-    /// split was measured slower than the single supernodal factorisation (37k cabinet, load
-    /// average ≈ 5: `LLᵀ` 2.9 s vs 1.6 s wall, symbolic 3.0 s vs 1.1 s), so it stays opt-in.
+    /// Smallest model (DOFs) for which [`Self::new`] factors `K − σM` split at the top
+    /// separator of its nested-dissection ordering (see [`Self::new_with_split`]). Measured on
+    /// the 2-core machine at load average ≈ 1.2 (`eigen_bench --split` vs `--no-split`, medians
+    /// of 3): 10k cabinet (57k DOFs) solver total 2.40 s vs 2.81 s, 37k cabinet 9.4 s vs 10.4 s
+    /// (`LLᵀ` 1.40 s vs 1.81 s, `LBLᵀ` 1.48 s vs 2.16 s, solves −26 %, symbolic +0.5 s, peak
+    /// memory +23 %). Under heavy load (≈ 5 on 2 cores) the split was slower.
     pub const SPLIT_MIN_DOFS: usize = 20_000;
 
     /// As [`Self::new`], with an explicit choice of the split factorisation: with
@@ -182,7 +186,8 @@ impl ShiftedSymbolic {
     /// `A[h∪S, h∪S]` concurrently (one core each) and the separator's Schur complement densely;
     /// the solves run the halves' triangular passes concurrently too (formulas, inertia and
     /// stability in `split.rs`). `None` (or no balanced split) keeps the single supernodal
-    /// factorisation. [`Self::new`] uses `None` (see [`Self::SPLIT_MIN_DOFS`]).
+    /// factorisation. [`Self::new`] uses `Some(SPLIT_MIN_DOFS)` for
+    /// [`Ordering::NestedDissection`] and `None` otherwise.
     ///
     /// # Errors
     /// As [`Self::new`].

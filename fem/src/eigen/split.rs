@@ -1,6 +1,6 @@
 //! Factorisation of `A = K − σM` split at the top separator, the two halves factored
-//! concurrently (one core each). Opt-in ([`super::ShiftedSymbolic::new_with_split`]): on the
-//! shared 2-core machine it was measured slower than the single supernodal factorisation.
+//! concurrently (one core each); see [`super::ShiftedSymbolic::new_with_split`] and the
+//! measurements at [`super::ShiftedSymbolic::SPLIT_MIN_DOFS`].
 //!
 //! Where the separator rows `S_h` form exactly the last supernode of `B_h`, `G_h` is read off
 //! faer's own assembly instead of being factored and multiplied back: the first separator
