@@ -17,4 +17,5 @@ mod ordering;
 mod plate_benchmarks;
 mod reduce;
 mod reduce_projection;
+mod split;
 mod stress_operators;
