@@ -375,3 +375,62 @@ fn split_free_cabinet_at_zero_shift_is_singular() {
         }
     }
 }
+
+/// K and M on one pattern (the assembler's) are refilled entry by entry; the same pencil with
+/// one explicit zero added to M's pattern goes through faer's argsort. Both give the same
+/// `K − σM` values and the same solutions.
+#[test]
+fn shared_pattern_refill_equals_the_argsort_refill() {
+    let (k, m) = cabinet("cabinet_2k");
+    assert_eq!(k.symbolic().col_ptr(), m.symbolic().col_ptr());
+    // M with one extra stored zero far off the pattern: the union differs from K's pattern
+    let n = k.nrows();
+    let mut tm: Vec<Triplet<usize, usize, f64>> = Vec::new();
+    let ms = m.symbolic();
+    for j in 0..n {
+        for p in ms.col_range(j) {
+            tm.push(Triplet::new(ms.row_idx()[p], j, m.val()[p]));
+        }
+    }
+    let (r, c) = (n - 1, 0);
+    assert!(!ms.row_idx()[ms.col_range(c)].contains(&r));
+    tm.push(Triplet::new(r, c, 0.0));
+    let m2 = SparseColMat::try_new_from_triplets(n, n, &tm).unwrap();
+    let sigma = 1.006e4;
+    let shared = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Amd).unwrap();
+    let sorted = ShiftedSymbolic::new(k.as_ref(), m2.as_ref(), &Ordering::Amd).unwrap();
+    assert_eq!(shared.nnz_a() + 1, sorted.nnz_a());
+    let a1 = shared.assemble(k.as_ref(), m.as_ref(), sigma).unwrap();
+    let a2 = sorted.assemble(k.as_ref(), m2.as_ref(), sigma).unwrap();
+    let dense = |a: &Sp| a.to_dense();
+    let diff = &dense(&a1) - &dense(&a2);
+    assert_eq!(diff.norm_max(), 0.0);
+    let mut rng = Rng(7);
+    let b = Mat::<f64>::from_fn(n, 3, |_, _| rng.next() - 0.5);
+    let mut x1 = b.clone();
+    let mut x2 = b.clone();
+    let f1 = shared
+        .factor(
+            k.as_ref(),
+            m.as_ref(),
+            sigma,
+            FactorKind::Ldlt,
+            1e-13,
+            Par::Seq,
+        )
+        .unwrap();
+    let f2 = sorted
+        .factor(
+            k.as_ref(),
+            m2.as_ref(),
+            sigma,
+            FactorKind::Ldlt,
+            1e-13,
+            Par::Seq,
+        )
+        .unwrap();
+    f1.solve_in_place(x1.as_mut(), Par::Seq);
+    f2.solve_in_place(x2.as_mut(), Par::Seq);
+    assert!((&x1 - &x2).norm_max() <= 1e-10 * x1.norm_max());
+    assert_eq!(f1.inertia(), f2.inertia());
+}

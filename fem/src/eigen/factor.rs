@@ -5,8 +5,9 @@
 //!   permutation such as a METIS nested dissection computed by the caller) and faer's supernodal
 //!   symbolic Cholesky (`factorize_symbolic_cholesky`, supernodal forced so the pivots can be read
 //!   from the diagonal blocks).
-//! * **Numeric phase, per shift** ([`ShiftedSymbolic::factor`]): `A` is refilled by an argsort
-//!   (no pattern work) and factored by faer's supernodal `LLᵀ` (positive definite), `LDLᵀ`
+//! * **Numeric phase, per shift** ([`ShiftedSymbolic::factor`]): `A` is refilled entry by
+//!   entry when `K` and `M` share one pattern (the assembler's do), else by an argsort
+//!   (no pattern work either way) and factored by faer's supernodal `LLᵀ` (positive definite), `LDLᵀ`
 //!   (no pivoting) or intranodal Bunch–Kaufman `LBLᵀ` (pivoting inside supernodes), each with an
 //!   explicit `MemBuffer`.
 //! * **Inertia**: by Sylvester's law of inertia, `A = P L D Lᵀ Pᵀ` has as many negative
@@ -94,7 +95,10 @@ pub struct Inertia {
 pub struct ShiftedSymbolic {
     n: usize,
     pattern: SymbolicSparseColMat<usize>,
-    argsort: Argsort<usize>,
+    /// How `K` and `M` map onto `pattern`: `None` when both already have exactly that pattern
+    /// (the assembler's K and consistent M share one), so `A`'s values are `k − σm`
+    /// entry by entry; otherwise faer's argsort of all their entries.
+    argsort: Option<Argsort<usize>>,
     nnz_k: usize,
     symbolic: SymbolicCholesky<usize>,
     perm_fwd: Vec<usize>,
@@ -244,12 +248,26 @@ impl ShiftedSymbolic {
         // Two independent halves, computed concurrently: (1) the pattern with its argsort
         // (faer's per-column sort of all entries of K and M, for `assemble`); (2) the union
         // pattern merged column by column, the ordering on it and faer's symbolic Cholesky.
+        // When K and M have one pattern (sorted, duplicate-free: then it is the union), no
+        // argsort is needed; the structural comparison is checked against the union below.
+        let shared = k.symbolic().col_ptr() == m.symbolic().col_ptr()
+            && k.symbolic().row_idx() == m.symbolic().row_idx()
+            && k.symbolic().col_nnz().is_none()
+            && m.symbolic().col_nnz().is_none();
+        let with_argsort = || {
+            let mut pairs = Vec::with_capacity(nnz_k + m.compute_nnz());
+            lower_pairs(k, &mut pairs);
+            lower_pairs(m, &mut pairs);
+            SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+                .map(|(pattern, argsort)| (pattern, Some(argsort)))
+        };
         let (built, analysed) = rayon::join(
             || {
-                let mut pairs = Vec::with_capacity(nnz_k + m.compute_nnz());
-                lower_pairs(k, &mut pairs);
-                lower_pairs(m, &mut pairs);
-                SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+                if shared {
+                    Ok(None)
+                } else {
+                    with_argsort().map(Some)
+                }
             },
             || {
                 let union = super::ordering::union_pattern(k.symbolic(), m.symbolic());
@@ -271,9 +289,21 @@ impl ShiftedSymbolic {
                 Ok::<_, EigenError>((union, fwd, symbolic))
             },
         );
-        let (pattern, argsort) =
-            built.map_err(|e| EigenError::Factorization(format!("pattern of K − σM: {e:?}")))?;
+        let pattern_error = |e| EigenError::Factorization(format!("pattern of K − σM: {e:?}"));
+        let built = built.map_err(pattern_error)?;
         let (union, fwd, mut symbolic) = analysed?;
+        let (pattern, argsort) = match built {
+            Some(b) => b,
+            None => {
+                let ks = k.symbolic();
+                if union.col_ptr() == ks.col_ptr() && union.row_idx() == ks.row_idx() {
+                    (union.clone(), None)
+                } else {
+                    // unsorted or duplicate rows in K: faer's sort sums them
+                    with_argsort().map_err(pattern_error)?
+                }
+            }
+        };
         // the merged union is faer's pattern (both sorted and duplicate-free); should they ever
         // differ, the analysis is redone on faer's
         let same = union.col_ptr() == pattern.col_ptr() && union.row_idx() == pattern.row_idx();
@@ -381,10 +411,26 @@ impl ShiftedSymbolic {
                 m: (m.nrows(), m.ncols()),
             });
         }
+        let Some(argsort) = &self.argsort else {
+            // K and M on the pattern itself (checked when the analysis was made)
+            if m.compute_nnz() != self.nnz_k {
+                return Err(EigenError::DimensionMismatch {
+                    k: (k.nrows(), k.ncols()),
+                    m: (m.nrows(), m.ncols()),
+                });
+            }
+            let vals: Vec<f64> = k
+                .val()
+                .iter()
+                .zip(m.val())
+                .map(|(&kv, &mv)| kv - sigma * mv)
+                .collect();
+            return Ok(SparseColMat::new(self.pattern.clone(), vals));
+        };
         let mut vals = Vec::with_capacity(k.compute_nnz() + m.compute_nnz());
         lower_values(k, 1.0, &mut vals);
         lower_values(m, -sigma, &mut vals);
-        SparseColMat::new_from_argsort(self.pattern.clone(), &self.argsort, &vals)
+        SparseColMat::new_from_argsort(self.pattern.clone(), argsort, &vals)
             .map_err(|e| EigenError::Factorization(format!("refill of K − σM: {e:?}")))
     }
 
