@@ -893,3 +893,63 @@ fn work_overlapping_the_sturm_check_sees_the_final_modes() {
     assert_eq!(below, sol.eigenvalues.len());
     check_solution(&k, &m, &sol, 1e-8);
 }
+
+/// A residual target below what floating point can show (1e-17) ends promptly: either every
+/// mode is accepted at its rounding floor (each floor at least `√p·ε ≥ 2ε`, and each residual
+/// below its floor), or a typed `ResidualNotMet` error, never 100 restarts; and at the default
+/// target of 1e-8 the floors of this cabinet are below the target (it stays binding).
+#[test]
+fn an_unreachable_residual_target_ends_at_the_rounding_floor() {
+    let path = format!("{}/../meshes/cabinet_2k.msh", env!("CARGO_MANIFEST_DIR"));
+    let (mesh, _) = fem::io::msh::read_msh(&path).expect("mesh");
+    let model = fem::model::ShellModelBuilder::new(
+        mesh,
+        fem::element::ShellSection::new(0.7e-3, fem::element::Material::steel_reference()),
+    )
+    .build()
+    .expect("model");
+    let sys = fem::modal::assemble_system(
+        &model,
+        &[fem::constraint::Fix::parse("feet").unwrap()],
+        fem::element::MassKind::Consistent,
+    )
+    .expect("assembly");
+    let p = EigenParams {
+        shift: Some(0.0),
+        residual_target: 1e-17,
+        max_restarts: 100,
+        ..Default::default()
+    };
+    match solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &p) {
+        Ok(s) => {
+            let f = &s.info.residual_floors;
+            assert_eq!(f.len(), s.relative_residuals.len());
+            for (r, fl) in s.relative_residuals.iter().zip(f) {
+                assert!(*fl >= 2.0 * f64::EPSILON, "floor {fl}");
+                assert!(r <= fl, "residual {r} above its floor {fl}");
+            }
+            assert!(s.info.restarts < 10, "{} restarts", s.info.restarts);
+        }
+        Err(EigenError::ResidualNotMet {
+            worst_residual,
+            floor,
+            ..
+        }) => assert!(worst_residual > floor && floor >= 2.0 * f64::EPSILON),
+        Err(e) => panic!("unexpected error {e}"),
+    }
+    let ok = solve_sparse(
+        sys.k.as_ref(),
+        sys.m.as_ref(),
+        &EigenParams {
+            shift: Some(0.0),
+            residual_target: 1e-13,
+            ..Default::default()
+        },
+    )
+    .expect("residuals of about 1e-10 are accepted at floors above them");
+    let worst_floor = ok.info.residual_floors.iter().copied().fold(0.0, f64::max);
+    assert!(
+        worst_floor > 0.0 && worst_floor < 1e-8,
+        "floor {worst_floor}"
+    );
+}

@@ -298,6 +298,12 @@ fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
             )?;
         }
         let info = &r.solution_info;
+        if let Some(f) = info.residual_floors.iter().copied().reduce(f64::max) {
+            writeln!(
+                o,
+                "note: some residuals exceed 1e-8 but lie below this model's rounding floor (up to {f:.2e}: √p·ε·‖|K||φ|+|λ||M||φ|‖/‖Kφ‖); they are as accurate as double precision allows"
+            )?;
+        }
         writeln!(
             o,
             "model: {} nodes, {} shell elements, {} free DOFs, nnz(K) {} (lower), total mass {:.4} kg",
@@ -372,6 +378,7 @@ fn json(s: &Setup, r: &ModalResult, read_s: f64) -> String {
             "factor_gflop_per_s": factor_rate_gflops(r),
             "sturm_count": info.sturm_count,
             "sturm_shift": info.sturm_shift,
+            "residual_floors": info.residual_floors,
             "shifts": info.shifts,
         },
         "timing_s": {

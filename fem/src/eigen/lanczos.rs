@@ -654,6 +654,7 @@ where
     let mut tol = params.tolerance;
     let mut restarts = 0usize;
     let mut worst_residual = f64::INFINITY;
+    let mut best_complete_residual = f64::INFINITY;
     let mut last_converged;
     let wanted_base = params.n_modes + nu_sigma;
     // the wanted modes, the guard and one block of slack before an early check pays
@@ -805,7 +806,19 @@ where
                     break;
                 }
             }
-            if worst_residual <= params.residual_target && count - n_rigid >= params.n_modes {
+            // a residual above the target is accepted only at the model's rounding floor
+            let mut floors = Vec::new();
+            if worst_residual > params.residual_target && count - n_rigid >= params.n_modes {
+                floors = super::residual_floors(k, m, &lambda, phi.as_ref(), n_rigid, scale);
+                ctx.matvecs += 4 * count;
+            }
+            let accepted = res.iter().enumerate().all(|(i, &r)| {
+                r <= params
+                    .residual_target
+                    .max(floors.get(i).copied().unwrap_or(0.0))
+            });
+            if accepted && count - n_rigid >= params.n_modes {
+                info.residual_floors = floors;
                 let guard = lam(sel[count]);
                 let top = *lambda.last().unwrap_or(&sigma);
                 let sigma_c = 0.5 * (top + guard);
@@ -876,6 +889,18 @@ where
                 }
                 return Ok((sol, extra));
             }
+            // at the tightest tolerance a further restart only repeats the same vectors
+            if tol <= 1e-15 && worst_residual >= best_complete_residual {
+                let worst = (0..res.len())
+                    .max_by(|&a, &b| res[a].total_cmp(&res[b]))
+                    .unwrap_or(0);
+                return Err(EigenError::ResidualNotMet {
+                    worst_residual,
+                    target: params.residual_target,
+                    floor: floors.get(worst).copied().unwrap_or(0.0),
+                });
+            }
+            best_complete_residual = best_complete_residual.min(worst_residual);
             tol = (tol * 1e-2).max(1e-15);
         }
 

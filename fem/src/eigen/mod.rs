@@ -146,6 +146,19 @@ pub enum EigenError {
         /// worst relative residual among the wanted ones
         worst_residual: f64,
     },
+    /// The Ritz pairs converged but a true relative residual stays above both the target and
+    /// its rounding floor, also at the tightest tolerance.
+    #[error(
+        "the modes converged but the worst relative residual stays at {worst_residual:e}, above the target {target:e} and above the rounding floor {floor:e} of that mode; loosen the residual target or check the model's conditioning (very stiff springs, near-mechanisms)"
+    )]
+    ResidualNotMet {
+        /// worst relative residual reached
+        worst_residual: f64,
+        /// the residual target
+        target: f64,
+        /// the rounding floor of the worst mode
+        floor: f64,
+    },
     /// More modes requested than the model has.
     #[error("{wanted} modes requested but the model has only {n} DOFs")]
     TooFewDofs {
@@ -268,6 +281,11 @@ pub struct EigenInfo {
     /// Time in Rayleigh–Ritz, restarts, Ritz vector extraction and residuals (part of
     /// `iteration_time`).
     pub ritz_time: Duration,
+    /// Per reported mode, the rounding floor of its relative residual (see
+    /// [`residual_floors`]), computed only when some mode's residual missed
+    /// `residual_target`: such a mode is accepted when its residual is below its floor, the
+    /// best any floating-point vector can show for this model. Empty otherwise.
+    pub residual_floors: Vec<f64>,
 }
 
 /// Result of an eigen solve: the lowest `n_rigid + n_elastic` eigenpairs.
@@ -408,6 +426,60 @@ pub(crate) fn spectral_scale(
 pub(crate) fn to_hz(l: &[f64]) -> Vec<f64> {
     l.iter()
         .map(|&v| v.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect()
+}
+
+/// Rounding floor of the relative residuals: for each pair,
+/// `√p·ε · ‖ |K||φ| + |λ||M||φ| ‖ / d` (`p` the most non-zeros in a row of `K` or `M`, `d` the
+/// residual's denominator, see [`EigenSolution::relative_residuals`]).
+///
+/// Computing `r = Kφ − λMφ` in floating point, or merely storing `φ` rounded, perturbs each
+/// component by up to `γ_p (|K||φ| + |λ||M||φ|)` with `γ_p ≈ p·ε` in the worst case (Higham,
+/// *Accuracy and Stability of Numerical Algorithms*, 2nd ed., 2002, §3.5) and typically by
+/// `√p·ε` times that (the probabilistic bound of Higham & Mary, *SIAM J. Sci. Comput.* 41
+/// (2019) A2815), which is the floor used here: residuals below it cannot be resolved. For
+/// thin shells with drilling and rotary DOFs `|K||φ|` is far larger than `Kφ` (stiff membrane
+/// terms cancel), so on fine meshes the floor rises towards the 1e-8 target.
+pub(crate) fn residual_floors(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    lambda: &[f64],
+    phi: MatRef<'_, f64>,
+    n_rigid: usize,
+    scale: f64,
+) -> Vec<f64> {
+    let abs = |a: SparseColMatRef<'_, usize, f64>| {
+        faer::sparse::SparseColMat::new(
+            a.symbolic().to_owned().expect("pattern copy"),
+            a.val().iter().map(|v| v.abs()).collect(),
+        )
+    };
+    // most entries in a row of the symmetric matrix: below-diagonal column counts plus the
+    // same row's entries left of the diagonal, bounded by twice the longest stored column
+    let p = |a: SparseColMatRef<'_, usize, f64>| {
+        (0..a.ncols())
+            .map(|j| a.symbolic().col_range(j).len())
+            .max()
+            .unwrap_or(0)
+            * 2
+    };
+    let gamma = (p(k).max(p(m)) as f64).sqrt() * f64::EPSILON;
+    let (ka, ma) = (abs(k), abs(m));
+    let phia = Mat::<f64>::from_fn(phi.nrows(), phi.ncols(), |i, j| phi[(i, j)].abs());
+    let kp = sym_lower_mul(k, phi, Par::Seq);
+    let mp = sym_lower_mul(m, phi, Par::Seq);
+    let kap = sym_lower_mul(ka.as_ref(), phia.as_ref(), Par::Seq);
+    let map = sym_lower_mul(ma.as_ref(), phia.as_ref(), Par::Seq);
+    (0..lambda.len())
+        .map(|i| {
+            let bound = kap.col(i) + map.col(i) * faer::Scale(lambda[i].abs());
+            let den = if i < n_rigid {
+                scale * mp.col(i).norm_l2()
+            } else {
+                kp.col(i).norm_l2()
+            };
+            gamma * bound.norm_l2() / den.max(f64::MIN_POSITIVE)
+        })
         .collect()
 }
 
