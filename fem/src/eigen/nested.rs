@@ -32,13 +32,11 @@
 //! ([`consecutive_supervariables`](super::ordering::consecutive_supervariables)): each shell node (6 DOFs) is one vertex, and the node order
 //! is expanded to DOFs keeping every node's DOFs together.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::amd;
 use faer::sparse::{SymbolicSparseColMat, SymbolicSparseColMatRef};
 use rayon::prelude::*;
 
 use super::EigenError;
-use super::ordering::supervariables_and_graph;
+use super::ordering::{amd_order, supervariables_and_graph};
 
 /// Parts with at most this many nodes are ordered by AMD instead of being bisected.
 pub const LEAF_NODES: usize = 8;
@@ -360,20 +358,8 @@ fn leaf_amd(g: &Graph) -> Result<Vec<usize>, EigenError> {
         idx.push(n0);
         ptr.push(idx.len());
     }
-    let nnz = idx.len();
     let q = SymbolicSparseColMat::<usize>::new_checked(n, n, ptr, None, idx);
-    let mut perm = vec![0usize; n];
-    let mut perm_inv = vec![0usize; n];
-    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(n, nnz))
-        .map_err(|_| EigenError::Factorization("out of memory for the AMD ordering".into()))?;
-    amd::order(
-        &mut perm,
-        &mut perm_inv,
-        q.as_ref(),
-        amd::Control::default(),
-        MemStack::new(&mut mem),
-    )
-    .map_err(|e| EigenError::Factorization(format!("AMD on a dissection leaf: {e:?}")))?;
+    let mut perm = amd_order(q.as_ref(), "a dissection leaf")?;
     if ghost {
         perm.retain(|&v| v != n0);
     }

@@ -214,25 +214,36 @@ pub fn supervariable_amd(
         ptr.push(idx.len());
     }
     drop(gadj);
-    let nnz = idx.len();
     let q = SymbolicSparseColMat::<usize>::new_checked(ns, ns, ptr, None, idx);
-    let mut perm = vec![0usize; ns];
-    let mut perm_inv = vec![0usize; ns];
-    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(ns, nnz))
-        .map_err(|_| EigenError::Factorization("out of memory for the AMD ordering".into()))?;
-    amd::order(
-        &mut perm,
-        &mut perm_inv,
-        q.as_ref(),
-        amd::Control::default(),
-        MemStack::new(&mut mem),
-    )
-    .map_err(|e| EigenError::Factorization(format!("AMD on the node graph: {e:?}")))?;
+    let perm = amd_order(q.as_ref(), "the node graph")?;
     let mut fwd = Vec::with_capacity(n);
     for &s in &perm {
         fwd.extend(start[s]..start[s + 1]);
     }
     Ok(fwd)
+}
+
+/// faer's approximate minimum degree ordering of the symmetric pattern `q` (its lower
+/// triangle with the diagonal): new position `i` holds old index `perm[i]`. `what` names the
+/// graph in the error.
+pub(crate) fn amd_order(
+    q: SymbolicSparseColMatRef<'_, usize>,
+    what: &str,
+) -> Result<Vec<usize>, EigenError> {
+    let n = q.ncols();
+    let mut perm = vec![0usize; n];
+    let mut perm_inv = vec![0usize; n];
+    let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(n, q.compute_nnz()))
+        .map_err(|_| EigenError::Factorization("out of memory for the AMD ordering".into()))?;
+    amd::order(
+        &mut perm,
+        &mut perm_inv,
+        q,
+        amd::Control::default(),
+        MemStack::new(&mut mem),
+    )
+    .map_err(|e| EigenError::Factorization(format!("AMD on {what}: {e:?}")))?;
+    Ok(perm)
 }
 
 #[cfg(test)]
