@@ -900,27 +900,14 @@ fn work_overlapping_the_sturm_check_sees_the_final_modes() {
 /// target of 1e-8 the floors of this cabinet are below the target (it stays binding).
 #[test]
 fn an_unreachable_residual_target_ends_at_the_rounding_floor() {
-    let path = format!("{}/../meshes/cabinet_2k.msh", env!("CARGO_MANIFEST_DIR"));
-    let (mesh, _) = fem::io::msh::read_msh(&path).expect("mesh");
-    let model = fem::model::ShellModelBuilder::new(
-        mesh,
-        fem::element::ShellSection::new(0.7e-3, fem::element::Material::steel_reference()),
-    )
-    .build()
-    .expect("model");
-    let sys = fem::modal::assemble_system(
-        &model,
-        &[fem::constraint::Fix::parse("feet").unwrap()],
-        fem::element::MassKind::Consistent,
-    )
-    .expect("assembly");
+    let (k, m) = crate::split::cabinet("cabinet_2k");
     let p = EigenParams {
         shift: Some(0.0),
         residual_target: 1e-17,
         max_restarts: 100,
         ..Default::default()
     };
-    match solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &p) {
+    match solve_sparse(k.as_ref(), m.as_ref(), &p) {
         Ok(s) => {
             let f = &s.info.residual_floors;
             assert_eq!(f.len(), s.relative_residuals.len());
@@ -938,8 +925,8 @@ fn an_unreachable_residual_target_ends_at_the_rounding_floor() {
         Err(e) => panic!("unexpected error {e}"),
     }
     let ok = solve_sparse(
-        sys.k.as_ref(),
-        sys.m.as_ref(),
+        k.as_ref(),
+        m.as_ref(),
         &EigenParams {
             shift: Some(0.0),
             residual_target: 1e-13,

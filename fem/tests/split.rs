@@ -29,7 +29,7 @@ impl Rng {
 }
 
 /// The reference-steel, 0.7 mm cabinet clamped at the feet: (K, M) lower triangles.
-fn cabinet(name: &str) -> (Sp, Sp) {
+pub(crate) fn cabinet(name: &str) -> (Sp, Sp) {
     let path = format!("{}/../meshes/{name}.msh", env!("CARGO_MANIFEST_DIR"));
     let (mesh, _) = read_msh(&path).expect("mesh");
     let model =
@@ -123,20 +123,20 @@ fn rhs(n: usize, k: usize, seed: u64) -> Mat<f64> {
     Mat::from_fn(n, k, |_, _| rng.next() - 0.5)
 }
 
+/// The nested-dissection analysis of `(K, M)` split at any size, and unsplit.
+fn split_and_plain(k: &Sp, m: &Sp) -> (ShiftedSymbolic, ShiftedSymbolic) {
+    let analyse = |at| {
+        ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), &Ordering::NestedDissection, at)
+            .unwrap()
+    };
+    (analyse(Some(0)), analyse(None))
+}
+
 /// Split and unsplit solves of `(K − σM) x = b` for each kind; also the residual of the split
 /// solve and equal inertia.
 fn compare_solves(k: &Sp, m: &Sp, shifts: &[(f64, FactorKind)]) {
     let n = k.nrows();
-    let split = ShiftedSymbolic::new_with_split(
-        k.as_ref(),
-        m.as_ref(),
-        &Ordering::NestedDissection,
-        Some(0),
-    )
-    .unwrap();
-    let plain =
-        ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), &Ordering::NestedDissection, None)
-            .unwrap();
+    let (split, plain) = split_and_plain(k, m);
     let [n0, n1, ns] = split.split_sizes().expect("a balanced split exists");
     assert_eq!(n0 + n1 + ns, n);
     assert!(n0.min(n1) * 4 >= n0 + n1, "{n0} {n1}");
@@ -268,17 +268,8 @@ fn split_singular_dof_is_named() {
     t.push(Triplet::new(node, node, 0.0));
     t.push(Triplet::new(node + 1, node + 1, 0.0));
     let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-    let split = ShiftedSymbolic::new_with_split(
-        k.as_ref(),
-        m.as_ref(),
-        &Ordering::NestedDissection,
-        Some(0),
-    )
-    .unwrap();
+    let (split, plain) = split_and_plain(&k, &m);
     assert!(split.split_sizes().is_some());
-    let plain =
-        ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), &Ordering::NestedDissection, None)
-            .unwrap();
     // LBLᵀ: the split path falls back to the unsplit intranode LBLᵀ on a zero pivot, so it
     // gives the very same answer (faer's intranode LBLᵀ turns an exactly zero column into a
     // NaN pivot elsewhere, a limitation of the unsplit path)
@@ -334,16 +325,7 @@ fn solve_sparse_eigenvalues_unchanged_by_the_split() {
         require_definite: true,
         ..Default::default()
     };
-    let split = ShiftedSymbolic::new_with_split(
-        k.as_ref(),
-        m.as_ref(),
-        &Ordering::NestedDissection,
-        Some(0),
-    )
-    .unwrap();
-    let plain =
-        ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), &Ordering::NestedDissection, None)
-            .unwrap();
+    let (split, plain) = split_and_plain(&k, &m);
     assert!(split.split_sizes().is_some());
     let a = solve_sparse_with_symbolic(&split, k.as_ref(), m.as_ref(), &params).unwrap();
     let b = solve_sparse_with_symbolic(&plain, k.as_ref(), m.as_ref(), &params).unwrap();
