@@ -33,6 +33,8 @@ fn main() {
             "--ordering" => {
                 params.ordering = match args[i + 1].as_str() {
                     "amd" => Ordering::Amd,
+                    "metis" => Ordering::Metis,
+                    "nd" => Ordering::NestedDissection,
                     _ => Ordering::SupervariableAmd,
                 };
                 i += 1;
@@ -175,6 +177,9 @@ fn factor_bench(
         sym.split_sizes(),
         sym.split_flops().map(|f| f.map(|x| format!("{x:.3e}")))
     );
+    if repeat == 0 {
+        return;
+    }
     for (sigma, kind) in [
         (0.0, FactorKind::Llt),
         (1.006e4, FactorKind::Lblt),
@@ -203,19 +208,22 @@ fn factor_bench(
         .factor(k, m, 0.0, FactorKind::Llt, 1e-13, params.par)
         .expect("factor");
     let n = k.nrows();
-    let b = fem::faer::Mat::<f64>::from_fn(n, 6, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
-    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
-    for _ in 0..repeat.max(5) {
-        let mut x = b.clone();
-        let (t, c) = (Instant::now(), cpu_seconds());
-        f.solve_in_place(x.as_mut(), params.par);
-        wall.push(t.elapsed().as_secs_f64());
-        cpu.push(cpu_seconds() - c);
+    for cols in [1, 6, 12, 24] {
+        let b =
+            fem::faer::Mat::<f64>::from_fn(n, cols, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
+        let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+        for _ in 0..repeat.max(5) {
+            let mut x = b.clone();
+            let (t, c) = (Instant::now(), cpu_seconds());
+            f.solve_in_place(x.as_mut(), params.par);
+            wall.push(t.elapsed().as_secs_f64());
+            cpu.push(cpu_seconds() - c);
+        }
+        println!(
+            "  {cols}-column solve: wall {:.1} ms ({:.1} ms per vector), cpu {:.0} ms",
+            1e3 * median(wall.clone()),
+            1e3 * median(wall) / cols as f64,
+            1e3 * median(cpu)
+        );
     }
-    println!(
-        "  6-column solve: wall {:.1} ms ({:.1} ms per vector), cpu {:.0} ms",
-        1e3 * median(wall.clone()),
-        1e3 * median(wall) / 6.0,
-        1e3 * median(cpu)
-    );
 }

@@ -1,9 +1,11 @@
-//! Nested-dissection ordering: a permutation keeping node blocks, no worse than the natural order
-//! on a structured grid, and the same modes as supervariable AMD on the 2k cabinet.
+//! Nested-dissection orderings (drumvib's own and METIS's): a permutation keeping node blocks, no
+//! worse than the natural order on a structured grid, METIS's fill no worse than the own one's on
+//! the 2k cabinet, and the same modes as supervariable AMD on the 2k cabinet.
 
 use std::path::Path;
 
 use faer::sparse::{SparseColMat, Triplet};
+use fem::eigen::metis::metis_nested_dissection;
 use fem::eigen::nested::nested_dissection;
 use fem::eigen::{EigenParams, Ordering, ShiftedSymbolic, solve_sparse};
 use fem::element::{MassKind, Material, ShellSection};
@@ -69,28 +71,80 @@ fn grid(nx: usize, ny: usize, d: usize) -> (Sp, Sp) {
 fn nested_dissection_is_a_permutation_of_the_cabinet_dofs() {
     let sys = cabinet_2k();
     let n = sys.k.nrows();
-    let fwd = nested_dissection(sys.k.symbolic()).unwrap();
-    assert_permutation(&fwd, n);
-    // 6 DOFs per node, kept together and in order
-    for blk in fwd.chunks(6) {
-        assert_eq!(blk[0] % 6, 0);
-        assert!(blk.windows(2).all(|w| w[1] == w[0] + 1));
+    for fwd in [
+        nested_dissection(sys.k.symbolic()).unwrap(),
+        metis_nested_dissection(sys.k.symbolic()).unwrap(),
+    ] {
+        assert_permutation(&fwd, n);
+        // 6 DOFs per node, kept together and in order
+        for blk in fwd.chunks(6) {
+            assert_eq!(blk[0] % 6, 0);
+            assert!(blk.windows(2).all(|w| w[1] == w[0] + 1));
+        }
     }
-    let sym =
-        ShiftedSymbolic::new(sys.k.as_ref(), sys.m.as_ref(), &Ordering::NestedDissection).unwrap();
-    assert_permutation(sym.perm(), n);
+    for ordering in [Ordering::NestedDissection, Ordering::Metis] {
+        let sym = ShiftedSymbolic::new(sys.k.as_ref(), sys.m.as_ref(), &ordering).unwrap();
+        assert_permutation(sym.perm(), n);
+    }
+}
+
+#[test]
+fn metis_fill_no_worse_than_the_own_nested_dissection_on_the_cabinet() {
+    // measured: on the 37k cabinet nnz(L) 53.0 M against 56.1 M; a few per cent of slack here
+    // for the small mesh, where both are close
+    let sys = cabinet_2k();
+    let (k, m) = (sys.k.as_ref(), sys.m.as_ref());
+    let own = ShiftedSymbolic::new(k, m, &Ordering::NestedDissection).unwrap();
+    let metis = ShiftedSymbolic::new(k, m, &Ordering::Metis).unwrap();
+    let amd = ShiftedSymbolic::new(k, m, &Ordering::SupervariableAmd).unwrap();
+    assert!(
+        (metis.nnz_l() as f64) <= 1.05 * own.nnz_l() as f64,
+        "METIS nnz(L) {} against own {}",
+        metis.nnz_l(),
+        own.nnz_l()
+    );
+    assert!(metis.flops() <= 1.05 * own.flops());
+    assert!(metis.flops() <= amd.flops(), "METIS flop above AMD's");
+}
+
+#[test]
+fn metis_orders_an_empty_and_a_disconnected_pattern() {
+    let empty =
+        faer::sparse::SymbolicSparseColMat::<usize>::new_checked(0, 0, vec![0], None, vec![]);
+    assert!(metis_nested_dissection(empty.as_ref()).unwrap().is_empty());
+    // two disconnected 6×6 grids of 2-DOF nodes: still a permutation keeping node pairs
+    let (k, _) = grid(6, 6, 2);
+    let n = k.nrows();
+    let mut t = Vec::new();
+    for j in 0..n {
+        for p in k.col_range(j) {
+            let i = k.row_idx()[p];
+            t.push(Triplet::new(i, j, k.val()[p]));
+            t.push(Triplet::new(i + n, j + n, k.val()[p]));
+        }
+    }
+    let two = Sp::try_new_from_triplets(2 * n, 2 * n, &t).unwrap();
+    let fwd = metis_nested_dissection(two.symbolic()).unwrap();
+    assert_permutation(&fwd, 2 * n);
+    for blk in fwd.chunks(2) {
+        assert_eq!(blk[0] % 2, 0);
+        assert_eq!(blk[1], blk[0] + 1);
+    }
 }
 
 #[test]
 fn grid_fill_no_worse_than_natural_order() {
-    for (nx, ny, d) in [(40, 40, 1), (30, 20, 6), (12, 12, 6)] {
+    for ((nx, ny, d), ordering) in [(40, 40, 1), (30, 20, 6), (12, 12, 6)]
+        .into_iter()
+        .flat_map(|g| [(g, Ordering::NestedDissection), (g, Ordering::Metis)])
+    {
         let (k, m) = grid(nx, ny, d);
         let nat = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Identity).unwrap();
-        let nd = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::NestedDissection).unwrap();
+        let nd = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &ordering).unwrap();
         assert_permutation(nd.perm(), k.nrows());
         assert!(
             nd.nnz_l() <= nat.nnz_l(),
-            "{nx}×{ny}×{d}: nnz(L) nested {} > natural {}",
+            "{nx}×{ny}×{d} {ordering:?}: nnz(L) nested {} > natural {}",
             nd.nnz_l(),
             nat.nnz_l()
         );
@@ -124,7 +178,12 @@ fn cabinet_modes_equal_those_with_supervariable_amd() {
         solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &p).unwrap()
     };
     let a = solve(Ordering::SupervariableAmd);
-    let b = solve(Ordering::NestedDissection);
+    for b in [solve(Ordering::NestedDissection), solve(Ordering::Metis)] {
+        same_modes(&a, &b);
+    }
+}
+
+fn same_modes(a: &fem::eigen::EigenSolution, b: &fem::eigen::EigenSolution) {
     assert_eq!(a.n_rigid, 6);
     assert_eq!(a.n_rigid, b.n_rigid);
     assert_eq!(a.eigenvalues.len(), b.eigenvalues.len());

@@ -124,19 +124,23 @@ fn rhs(n: usize, k: usize, seed: u64) -> Mat<f64> {
 }
 
 /// The nested-dissection analysis of `(K, M)` split at any size, and unsplit.
-fn split_and_plain(k: &Sp, m: &Sp) -> (ShiftedSymbolic, ShiftedSymbolic) {
-    let analyse = |at| {
-        ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), &Ordering::NestedDissection, at)
-            .unwrap()
-    };
+fn split_and_plain(k: &Sp, m: &Sp, ordering: &Ordering) -> (ShiftedSymbolic, ShiftedSymbolic) {
+    let analyse =
+        |at| ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), ordering, at).unwrap();
     (analyse(Some(0)), analyse(None))
 }
 
-/// Split and unsplit solves of `(K − σM) x = b` for each kind; also the residual of the split
-/// solve and equal inertia.
+/// Split and unsplit solves of `(K − σM) x = b` for each kind, with both nested-dissection
+/// orderings (METIS and drumvib's own); also the residual of the split solve and equal inertia.
 fn compare_solves(k: &Sp, m: &Sp, shifts: &[(f64, FactorKind)]) {
+    for ordering in [Ordering::Metis, Ordering::NestedDissection] {
+        compare_solves_with(k, m, shifts, &ordering);
+    }
+}
+
+fn compare_solves_with(k: &Sp, m: &Sp, shifts: &[(f64, FactorKind)], ordering: &Ordering) {
     let n = k.nrows();
-    let (split, plain) = split_and_plain(k, m);
+    let (split, plain) = split_and_plain(k, m, ordering);
     let [n0, n1, ns] = split.split_sizes().expect("a balanced split exists");
     assert_eq!(n0 + n1 + ns, n);
     assert!(n0.min(n1) * 4 >= n0 + n1, "{n0} {n1}");
@@ -149,7 +153,7 @@ fn compare_solves(k: &Sp, m: &Sp, shifts: &[(f64, FactorKind)]) {
         let fp = plain
             .factor(k.as_ref(), m.as_ref(), sigma, kind, 1e-13, Par::Seq)
             .unwrap();
-        assert!(fs.is_split(), "{kind:?} at {sigma} fell back");
+        assert!(fs.is_split(), "{ordering:?}: {kind:?} at {sigma} fell back");
         assert!(!fp.is_split());
         assert_eq!(fs.inertia(), fp.inertia(), "{kind:?} at {sigma}");
         let mut xs = b.clone();
@@ -157,7 +161,10 @@ fn compare_solves(k: &Sp, m: &Sp, shifts: &[(f64, FactorKind)]) {
         let mut xp = b.clone();
         fp.solve_in_place(xp.as_mut(), Par::Seq);
         let d = rel_diff(&xs, &xp);
-        assert!(d < 1e-10, "{kind:?} at σ = {sigma}: split vs unsplit {d:e}");
+        assert!(
+            d < 1e-10,
+            "{ordering:?}: {kind:?} at σ = {sigma}: split vs unsplit {d:e}"
+        );
         // residual of the split solve: ‖b − (K − σM)x‖ / (‖K‖‖x‖) small
         let a = plain.assemble(k.as_ref(), m.as_ref(), sigma).unwrap();
         let mut ax = Mat::zeros(n, b.ncols());
@@ -195,16 +202,17 @@ fn split_solves_agree_with_unsplit_on_the_10k_cabinet() {
 #[test]
 fn split_inertia_counts_dense_eigenvalues_below_each_shift() {
     let (k, m) = grid(14, 12, 3);
-    let n = k.nrows();
     let lam = dense_eigenvalues(&k, &m);
-    let split = ShiftedSymbolic::new_with_split(
-        k.as_ref(),
-        m.as_ref(),
-        &Ordering::NestedDissection,
-        Some(0),
-    )
-    .unwrap();
-    assert!(split.split_sizes().is_some());
+    for ordering in [Ordering::Metis, Ordering::NestedDissection] {
+        let split =
+            ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), &ordering, Some(0)).unwrap();
+        assert!(split.split_sizes().is_some(), "{ordering:?}");
+        inertia_counts(&k, &m, &split, &lam);
+    }
+}
+
+fn inertia_counts(k: &Sp, m: &Sp, split: &ShiftedSymbolic, lam: &[f64]) {
+    let n = k.nrows();
     for i in [0usize, 1, 5, 20, 60, 150, n - 2] {
         let sigma = 0.5 * (lam[i] + lam[i + 1]);
         for kind in [FactorKind::Lblt, FactorKind::Ldlt] {
@@ -268,7 +276,7 @@ fn split_singular_dof_is_named() {
     t.push(Triplet::new(node, node, 0.0));
     t.push(Triplet::new(node + 1, node + 1, 0.0));
     let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-    let (split, plain) = split_and_plain(&k, &m);
+    let (split, plain) = split_and_plain(&k, &m, &Ordering::NestedDissection);
     assert!(split.split_sizes().is_some());
     // LBLᵀ: the split path falls back to the unsplit intranode LBLᵀ on a zero pivot, so it
     // gives the very same answer (faer's intranode LBLᵀ turns an exactly zero column into a
@@ -325,7 +333,7 @@ fn solve_sparse_eigenvalues_unchanged_by_the_split() {
         require_definite: true,
         ..Default::default()
     };
-    let (split, plain) = split_and_plain(&k, &m);
+    let (split, plain) = split_and_plain(&k, &m, &Ordering::Metis);
     assert!(split.split_sizes().is_some());
     let a = solve_sparse_with_symbolic(&split, k.as_ref(), m.as_ref(), &params).unwrap();
     let b = solve_sparse_with_symbolic(&plain, k.as_ref(), m.as_ref(), &params).unwrap();

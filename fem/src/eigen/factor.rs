@@ -1,8 +1,9 @@
 //! Sparse factorisation of the shifted matrix `A = K − σM` with symbolic reuse and inertia.
 //!
 //! * **Symbolic phase, once** ([`ShiftedSymbolic::new`]): the union of the lower-triangle
-//!   patterns of `K` and `M`, a fill-reducing ordering (faer's AMD, the identity, or a custom
-//!   permutation such as a METIS nested dissection computed by the caller) and faer's supernodal
+//!   patterns of `K` and `M`, a fill-reducing ordering (METIS nested dissection of the node
+//!   graph by default; drumvib's own nested dissection, faer's AMD, the identity, or a custom
+//!   permutation) and faer's supernodal
 //!   symbolic Cholesky (`factorize_symbolic_cholesky`, supernodal forced so the pivots can be read
 //!   from the diagonal blocks).
 //! * **Numeric phase, per shift** ([`ShiftedSymbolic::factor`]): `A` is refilled entry by
@@ -55,11 +56,17 @@ pub enum Ordering {
     /// AMD on the graph of supervariables (consecutive indistinguishable DOFs: the nodes of a
     /// shell model), expanded to DOFs (see [`super::ordering`]).
     SupervariableAmd,
-    /// Nested dissection of the supervariable (node) graph, expanded to DOFs (the default: on
+    /// drumvib's own nested dissection of the supervariable (node) graph, expanded to DOFs (on
     /// the 10k and 37k cabinets it gives fewer non-zeros and flops in `L` and a faster
     /// factorisation than [`Ordering::SupervariableAmd`]; see [`super::nested`]).
-    #[default]
     NestedDissection,
+    /// METIS multilevel nested dissection of the supervariable (node) graph, expanded to DOFs
+    /// (the default; see [`super::metis`]). Against [`Ordering::NestedDissection`]: on the 37k
+    /// cabinet nnz(L) 56.1 M → 53.0 M and 4.34e10 → 3.76e10 flop with a balanced top split
+    /// (halves 112k/108k DOFs instead of 128k/92k); on the 150k cabinet 272 M → 257 M and
+    /// 3.86e11 → 3.41e11 flop.
+    #[default]
+    Metis,
     /// No reordering (for tests and already-ordered matrices).
     Identity,
     /// A caller-supplied permutation `fwd`: new position `i` holds original DOF `fwd[i]`
@@ -173,7 +180,8 @@ impl ShiftedSymbolic {
         m: SparseColMatRef<'_, usize, f64>,
         ordering: &Ordering,
     ) -> Result<Self, EigenError> {
-        let split = matches!(ordering, Ordering::NestedDissection).then_some(Self::SPLIT_MIN_DOFS);
+        let split = matches!(ordering, Ordering::NestedDissection | Ordering::Metis)
+            .then_some(Self::SPLIT_MIN_DOFS);
         Self::new_with_split(k, m, ordering, split)
     }
 
@@ -188,12 +196,13 @@ impl ShiftedSymbolic {
     /// As [`Self::new`], with an explicit choice of the split factorisation: with
     /// `split_min_dofs = Some(t)` and `n ≥ t`, the top separator of the elimination tree is
     /// found and, if it splits the rest into two halves of balanced size (the smaller at least a
-    /// quarter) with at most 4000 separator DOFs, every [`Self::factor`] factors the two halves
+    /// quarter) with at most 8000 separator DOFs, every [`Self::factor`] factors the two halves
     /// `A[h∪S, h∪S]` concurrently (one core each) and the separator's Schur complement densely;
     /// the solves run the halves' triangular passes concurrently too (formulas, inertia and
     /// stability in `split.rs`). `None` (or no balanced split) keeps the single supernodal
     /// factorisation. [`Self::new`] uses `Some(SPLIT_MIN_DOFS)` for
-    /// [`Ordering::NestedDissection`] and `None` otherwise.
+    /// the nested-dissection orderings ([`Ordering::Metis`], [`Ordering::NestedDissection`]) and
+    /// `None` otherwise.
     ///
     /// # Errors
     /// As [`Self::new`].
@@ -283,6 +292,7 @@ impl ShiftedSymbolic {
                     Ordering::NestedDissection => {
                         Some(super::nested::nested_dissection(union.as_ref())?)
                     }
+                    Ordering::Metis => Some(super::metis::metis_nested_dissection(union.as_ref())?),
                     Ordering::Custom(fwd) => Some(fwd.clone()),
                 };
                 let symbolic = symbolic_of(union.as_ref(), fwd.as_deref())?;

@@ -40,6 +40,7 @@
 mod dense;
 mod factor;
 mod lanczos;
+pub mod metis;
 pub mod nested;
 pub mod ordering;
 mod spmv;
@@ -204,7 +205,7 @@ pub struct EigenParams {
     /// Eigenvalues closer than `cluster_tolerance` (relative) are one cluster: a cluster cut by
     /// the requested count is reported whole, so the Sturm check is well defined. Default 1e-6.
     pub cluster_tolerance: f64,
-    /// Fill-reducing ordering. Default [`Ordering::NestedDissection`].
+    /// Fill-reducing ordering. Default [`Ordering::Metis`].
     pub ordering: Ordering,
     /// Factorisation used for indefinite shifts and the Sturm check. Default [`FactorKind::Lblt`].
     pub indefinite_factor: FactorKind,
@@ -233,7 +234,7 @@ impl Default for EigenParams {
             rigid_tolerance: 1e-10,
             pivot_tolerance: 1e-13,
             cluster_tolerance: 1e-6,
-            ordering: Ordering::NestedDissection,
+            ordering: Ordering::Metis,
             indefinite_factor: FactorKind::Lblt,
             par: Par::Seq,
             require_definite: false,

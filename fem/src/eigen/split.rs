@@ -83,8 +83,10 @@ use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 use super::{FactorKind, Inertia};
 use crate::eigen::EigenError;
 
-/// Largest separator handled densely (`s² · 8` bytes per dense block).
-pub(super) const MAX_SEPARATOR: usize = 4000;
+/// Largest separator handled densely (`s² · 8` bytes per dense block: 512 MB at 8000). The
+/// 150k cabinet's top separator has 5154 DOFs (METIS) and its factor 2 GB; at 4000 it was
+/// factored unsplit (80 s against 41 s split for `eigen_bench --fix feet`).
+pub(super) const MAX_SEPARATOR: usize = 8000;
 /// Smallest admissible fraction of the non-separator columns in the smaller half.
 pub(super) const MIN_HALF_FRACTION: f64 = 0.25;
 

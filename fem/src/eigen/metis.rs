@@ -1,0 +1,100 @@
+//! METIS multilevel nested dissection of the node (supervariable) graph.
+//!
+//! `METIS_NodeND` (G. Karypis & V. Kumar, "A fast and high quality multilevel scheme for
+//! partitioning irregular graphs", *SIAM J. Sci. Comput.* 20 (1998) 359–392): the graph is
+//! coarsened by heavy-edge matching, a vertex separator of the coarsest graph is refined by
+//! Fiduccia–Mattheyses passes while it is projected back, and the two sides are dissected
+//! recursively; small parts are ordered by multiple minimum degree. It runs on the quotient graph
+//! of consecutive indistinguishable DOFs (each shell node is one vertex, weighted by its DOF
+//! count so separators are balanced in DOFs), and the node order is expanded to DOFs keeping each
+//! node's DOFs together, as [`super::nested`] does. The C library is built from the source
+//! vendored by the `metis-sys` crate (METIS 5.1, default options: fixed seed, so the order is
+//! deterministic).
+
+use faer::sparse::SymbolicSparseColMatRef;
+
+use super::EigenError;
+use super::ordering::supervariables_and_graph;
+
+/// METIS nested dissection of the quotient graph of consecutive supervariables of a symmetric
+/// pattern (given by its lower triangle), expanded to columns: returns `fwd` with new position
+/// `i` holding original column `fwd[i]` (the convention of
+/// [`Ordering::Custom`](super::Ordering::Custom)).
+///
+/// # Errors
+/// [`EigenError::Factorization`] if the graph does not fit METIS's 32-bit indices or METIS
+/// reports an error (out of memory).
+pub fn metis_nested_dissection(
+    lower: SymbolicSparseColMatRef<'_, usize>,
+) -> Result<Vec<usize>, EigenError> {
+    let n = lower.ncols();
+    let (start, ptr, adj) = supervariables_and_graph(lower);
+    let ns = start.len() - 1;
+    if ns == 0 {
+        return Ok(Vec::new());
+    }
+    let edges = adj.len() / 2;
+    let too_big = || {
+        EigenError::Factorization(format!(
+            "the node graph ({ns} nodes, {edges} edges) is too large for METIS's 32-bit indices"
+        ))
+    };
+    let to_idx = |v: usize| metis_sys::idx_t::try_from(v).map_err(|_| too_big());
+    let mut xadj = ptr
+        .iter()
+        .map(|&v| to_idx(v))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut adjncy = adj
+        .iter()
+        .map(|&v| to_idx(v))
+        .collect::<Result<Vec<_>, _>>()?;
+    drop(adj);
+    let mut vwgt = start
+        .windows(2)
+        .map(|w| to_idx(w[1] - w[0]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut nvtxs = to_idx(ns)?;
+    let mut perm = vec![0 as metis_sys::idx_t; ns];
+    let mut iperm = vec![0 as metis_sys::idx_t; ns];
+    let mut options = [0 as metis_sys::idx_t; metis_sys::METIS_NOPTIONS as usize];
+    // SAFETY: `options` has METIS_NOPTIONS entries, as METIS_SetDefaultOptions writes.
+    let status = unsafe { metis_sys::METIS_SetDefaultOptions(options.as_mut_ptr()) };
+    if status != metis_sys::rstatus_et_METIS_OK {
+        return Err(EigenError::Factorization(format!(
+            "METIS_SetDefaultOptions returned {status}"
+        )));
+    }
+    // SAFETY: `xadj` has `nvtxs + 1` entries, `adjncy` has `xadj[nvtxs]`, all below `nvtxs`
+    // (a symmetric graph without self loops, from `node_graph`); `vwgt`, `perm` and `iperm`
+    // have `nvtxs` entries; METIS reads the inputs and writes only `perm` and `iperm`.
+    let status = unsafe {
+        metis_sys::METIS_NodeND(
+            &mut nvtxs,
+            xadj.as_mut_ptr(),
+            adjncy.as_mut_ptr(),
+            vwgt.as_mut_ptr(),
+            options.as_mut_ptr(),
+            perm.as_mut_ptr(),
+            iperm.as_mut_ptr(),
+        )
+    };
+    if status != metis_sys::rstatus_et_METIS_OK {
+        return Err(EigenError::Factorization(format!(
+            "METIS_NodeND returned {status} (METIS_ERROR_MEMORY = -3)"
+        )));
+    }
+    // `perm[i]` is the old node at new position `i` (METIS 5 manual, §5.6)
+    let mut fwd = Vec::with_capacity(n);
+    let mut seen = vec![false; ns];
+    for &p in &perm {
+        let s = usize::try_from(p).ok().filter(|&s| s < ns && !seen[s]);
+        let Some(s) = s else {
+            return Err(EigenError::Factorization(
+                "METIS_NodeND returned an invalid permutation".into(),
+            ));
+        };
+        seen[s] = true;
+        fwd.extend(start[s]..start[s + 1]);
+    }
+    Ok(fwd)
+}
