@@ -1,7 +1,7 @@
 //! A/B timing of the sparse eigen-solver on a mesh (reference steel, 0.7 mm).
 //!
 //! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering amd|node]
-//! [--block B] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--repeat R]]`
+//! [--block B] [--basis M] [--tol T] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--repeat R]]`
 //!
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
 //! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
@@ -45,6 +45,10 @@ fn main() {
             }
             "--basis" => {
                 params.max_basis = Some(args[i + 1].parse().expect("basis"));
+                i += 1;
+            }
+            "--tol" => {
+                params.tolerance = args[i + 1].parse().expect("tol");
                 i += 1;
             }
             "--modes" => {

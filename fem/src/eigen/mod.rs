@@ -449,11 +449,10 @@ pub(crate) fn residual_floors(
     n_rigid: usize,
     scale: f64,
 ) -> Vec<f64> {
-    let abs = |a: SparseColMatRef<'_, usize, f64>| {
-        faer::sparse::SparseColMat::new(
-            a.symbolic().to_owned().expect("pattern copy"),
-            a.val().iter().map(|v| v.abs()).collect(),
-        )
+    // |K| and |M| share the patterns of K and M: only their values are new
+    let abs_values = |a: SparseColMatRef<'_, usize, f64>| -> Vec<f64> {
+        use rayon::prelude::*;
+        a.val().par_iter().map(|v| v.abs()).collect()
     };
     // most entries in a row of the symmetric matrix: below-diagonal column counts plus the
     // same row's entries left of the diagonal, bounded by twice the longest stored column
@@ -465,12 +464,15 @@ pub(crate) fn residual_floors(
             * 2
     };
     let gamma = (p(k).max(p(m)) as f64).sqrt() * f64::EPSILON;
-    let (ka, ma) = (abs(k), abs(m));
     let phia = Mat::<f64>::from_fn(phi.nrows(), phi.ncols(), |i, j| phi[(i, j)].abs());
-    let kp = sym_lower_mul(k, phi, Par::Seq);
-    let mp = sym_lower_mul(m, phi, Par::Seq);
-    let kap = sym_lower_mul(ka.as_ref(), phia.as_ref(), Par::Seq);
-    let map = sym_lower_mul(ma.as_ref(), phia.as_ref(), Par::Seq);
+    // the products run over fixed column chunks on rayon's pool (see `spmv`); on the 150k
+    // cabinet these four products with copied |K|, |M| patterns took 2.4 s on one thread
+    let par = Par::Rayon(std::num::NonZeroUsize::MIN);
+    let kp = sym_lower_mul(k, phi, par);
+    let mp = sym_lower_mul(m, phi, par);
+    let (kv, mv) = (abs_values(k), abs_values(m));
+    let kap = sym_lower_mul(SparseColMatRef::new(k.symbolic(), &kv), phia.as_ref(), par);
+    let map = sym_lower_mul(SparseColMatRef::new(m.symbolic(), &mv), phia.as_ref(), par);
     (0..lambda.len())
         .map(|i| {
             let bound = kap.col(i) + map.col(i) * faer::Scale(lambda[i].abs());
