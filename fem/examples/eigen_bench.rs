@@ -1,7 +1,7 @@
 //! A/B timing of the sparse eigen-solver on a mesh (reference steel, 0.7 mm).
 //!
 //! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering amd|node]
-//! [--block B] [--basis M] [--tol T] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--repeat R]]`
+//! [--block B] [--basis M] [--tol T] [--shift-hz F] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--repeat R]]`
 //!
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
 //! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
@@ -56,6 +56,7 @@ fn main() {
                 i += 1;
             }
             "--factor-only" | "--no-split" | "--split" => {}
+            "--shift-hz" => i += 1,
             "--repeat" => i += 1,
             "--rayon" => params.par = fem::faer::Par::rayon(0),
             a => panic!("unknown argument {a}"),
@@ -76,6 +77,11 @@ fn main() {
     } else {
         params.shift = Some(0.0);
         params.require_definite = true;
+    }
+    if let Some(p) = args.iter().position(|a| a == "--shift-hz") {
+        let w = 2.0 * std::f64::consts::PI * args[p + 1].parse::<f64>().expect("shift");
+        params.shift = Some(w * w);
+        params.require_definite = false;
     }
     if args.iter().any(|a| a == "--factor-only") {
         let repeat: usize = args
