@@ -405,8 +405,8 @@ fn chol_qr2(u: &mut Mat<f64>, wu: &mut Mat<f64>, ref_norm: &[f64]) -> Option<Mat
         let mut linv = Mat::<f64>::identity(b, b);
         faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, linv.as_mut(), Par::Seq);
         let linv_t = linv.transpose().to_owned();
-        *u = tall::a_c(u.as_ref(), linv_t.as_ref());
-        *wu = tall::a_c(wu.as_ref(), linv_t.as_ref());
+        tall::mul_upper_in_place(u.as_mut(), linv_t.as_ref());
+        tall::mul_upper_in_place(wu.as_mut(), linv_t.as_ref());
         let rt = l.transpose().to_owned();
         r_total = &rt * &r_total;
     }
@@ -657,6 +657,7 @@ where
         w.subcols_mut(0, b).copy_from(&wu);
     }
 
+    let (mut u, mut wu) = (Mat::<f64>::zeros(n, b), Mat::<f64>::zeros(n, b));
     let mut j = 0usize; // complete columns; block [j, j+b) is the residual block
     let mut tol = params.tolerance;
     let mut restarts = 0usize;
@@ -669,7 +670,9 @@ where
     loop {
         // ---- expand the basis to mcap complete columns ----
         while j + b <= mcap {
-            let mut u = w.subcols(j, b).to_owned();
+            // the block's buffers are reused: at 10⁶ rows an n × 6 block is 48 MB, above
+            // glibc's largest mmap threshold, so a fresh one costs a mapping and its page faults
+            u.copy_from(w.subcols(j, b));
             ctx.solve(u.as_mut());
             info.iterations += 1;
             let t_o = Instant::now();
@@ -691,7 +694,6 @@ where
                     t[(j + i, j + c)] = s;
                 }
             }
-            let mut wu = Mat::<f64>::zeros(n, b);
             ctx.mul_m(u.as_ref(), wu.as_mut());
             let r = m_orthonormalize(
                 &mut ctx,
@@ -793,10 +795,27 @@ where
             // with Rayleigh–Ritz (Bathe's subspace iteration step, *Finite Element
             // Procedures* §11.6) damp the components along stiff modes by θ_high/θ_low.
             let mut refine_steps = 0;
+            // rounding floors of the current pairs (empty: not computed for them)
+            let mut floors = Vec::new();
+            let at_floor = |res: &[f64], floors: &[f64]| {
+                res.iter()
+                    .zip(floors)
+                    .all(|(&r, &f)| r <= params.residual_target.max(f))
+            };
             while worst_residual > params.residual_target
                 && refine_steps < 3
                 && count - n_rigid >= params.n_modes
             {
+                if refine_steps > 0 {
+                    // a step did not reach the target: refining further cannot resolve
+                    // residuals that already lie at their rounding floor (the 150k cabinet
+                    // spent two more steps, 2 s, for nothing)
+                    floors = super::residual_floors(k, m, &lambda, phi.as_ref(), n_rigid, scale);
+                    ctx.matvecs += 4 * count;
+                    if at_floor(&res, &floors) {
+                        break;
+                    }
+                }
                 refine_steps += 1;
                 let mut x = mp.clone();
                 ctx.solve(x.as_mut());
@@ -809,13 +828,15 @@ where
                         break;
                     }
                     (lambda, phi, mp, n_rigid, res, worst_residual) = (l2, p2, mp2, nr2, r2, w2);
+                    floors.clear();
                 } else {
                     break;
                 }
             }
             // a residual above the target is accepted only at the model's rounding floor
-            let mut floors = Vec::new();
-            if worst_residual > params.residual_target && count - n_rigid >= params.n_modes {
+            if worst_residual <= params.residual_target {
+                floors.clear();
+            } else if floors.is_empty() && count - n_rigid >= params.n_modes {
                 floors = super::residual_floors(k, m, &lambda, phi.as_ref(), n_rigid, scale);
                 ctx.matvecs += 4 * count;
             }

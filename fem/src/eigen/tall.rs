@@ -64,6 +64,34 @@ pub(crate) fn a_c(a: MatRef<'_, f64>, c: MatRef<'_, f64>) -> Mat<f64> {
     x
 }
 
+/// `x ← x r` in place for tall `x` (`n × q`) and upper-triangular `r` (`q × q`; entries below
+/// the diagonal are not read), without a temporary of `x`'s size: column `c` of `x r` depends
+/// only on columns `d ≤ c` of `x`, so the columns are overwritten from the last to the first,
+/// over row chunks of [`ROWS`] in parallel.
+pub(crate) fn mul_upper_in_place(mut x: MatMut<'_, f64>, r: MatRef<'_, f64>) {
+    debug_assert_eq!(x.ncols(), r.nrows());
+    debug_assert_eq!(r.nrows(), r.ncols());
+    let n = x.nrows();
+    if n <= ROWS {
+        let q = x.ncols();
+        for c in (0..q).rev() {
+            let (left, mut right) = x.rb_mut().split_at_col_mut(c);
+            let mut xc = right.rb_mut().col_mut(0);
+            xc *= faer::Scale(r[(c, c)]);
+            for d in 0..c {
+                let coef = r[(d, c)];
+                if coef != 0.0 {
+                    xc += faer::Scale(coef) * left.rb().col(d);
+                }
+            }
+        }
+        return;
+    }
+    let mid = split(n);
+    let (xt, xb) = x.split_at_row_mut(mid);
+    rayon::join(|| mul_upper_in_place(xt, r), || mul_upper_in_place(xb, r));
+}
+
 /// `x −= V (Wᵀ x)` for tall `v`, `w` (`n × p`) and `x` (`n × q`); returns `Wᵀ x` (`p × q`).
 pub(crate) fn project(v: MatRef<'_, f64>, w: MatRef<'_, f64>, mut x: MatMut<'_, f64>) -> Mat<f64> {
     let c = at_b(w, x.rb());
@@ -111,6 +139,19 @@ mod tests {
         let want = &b - &a * (a.transpose() * &b);
         assert!(max_abs((&x - &want).as_ref()) <= 1e-11 * max_abs(want.as_ref()));
         assert!(max_abs((&h - a.transpose() * &b).as_ref()) <= 1e-11);
+    }
+
+    #[test]
+    fn upper_triangular_product_in_place_equals_the_plain_one() {
+        let n = 2 * ROWS + 77;
+        let x = filled(n, 6, 6);
+        // upper triangle of a filled matrix; the lower part must be ignored
+        let full = filled(6, 6, 7);
+        let upper = Mat::from_fn(6, 6, |i, j| if i <= j { full[(i, j)] } else { 0.0 });
+        let want = &x * &upper;
+        let mut got = x.clone();
+        mul_upper_in_place(got.as_mut(), full.as_ref());
+        assert!(max_abs((&got - &want).as_ref()) <= 1e-14 * max_abs(want.as_ref()));
     }
 
     #[test]
