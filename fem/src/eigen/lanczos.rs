@@ -947,14 +947,15 @@ where
         let nkeep = (nev + (j - nev.min(j)) / 2).max(nev).min(j - b);
         let keep: Vec<usize> = order[..nkeep].to_vec();
         let yk = Mat::<f64>::from_fn(j, nkeep, |r, c| y[(r, keep[c])]);
-        let nv = tall::a_c(v.subcols(0, j), yk.as_ref());
-        let nw = tall::a_c(w.subcols(0, j), yk.as_ref());
-        let resid_v = v.subcols(j, b).to_owned();
-        let resid_w = w.subcols(j, b).to_owned();
-        v.subcols_mut(0, nkeep).copy_from(&nv);
-        w.subcols_mut(0, nkeep).copy_from(&nw);
-        v.subcols_mut(nkeep, b).copy_from(&resid_v);
-        w.subcols_mut(nkeep, b).copy_from(&resid_w);
+        // V ← [V_j Y_k, V_res] and W alike, in place (nkeep + b ≤ j: the residual block's
+        // new place does not overlap its old one)
+        for x in [&mut v, &mut w] {
+            tall::rotate_prefix_in_place(x.as_mut(), yk.as_ref());
+            let (mut left, right) = x.as_mut().split_at_col_mut(j);
+            left.rb_mut()
+                .subcols_mut(nkeep, b)
+                .copy_from(right.as_ref().subcols(0, b));
+        }
         t.fill(0.0);
         for (c, &i) in keep.iter().enumerate() {
             t[(c, c)] = theta[i];

@@ -92,6 +92,34 @@ pub(crate) fn mul_upper_in_place(mut x: MatMut<'_, f64>, r: MatRef<'_, f64>) {
     rayon::join(|| mul_upper_in_place(xt, r), || mul_upper_in_place(xb, r));
 }
 
+/// `x[:, ..q] ← x[:, ..p] y` in place for tall `x` (`n × ≥p`) and small `y` (`p × q`, `q ≤ p`):
+/// the thick restart's rotation of the basis onto the kept Ritz vectors, without an `n × q`
+/// temporary (each row chunk of [`ROWS`] goes through its own small one), chunks in parallel.
+pub(crate) fn rotate_prefix_in_place(x: MatMut<'_, f64>, y: MatRef<'_, f64>) {
+    let (p, q) = (y.nrows(), y.ncols());
+    debug_assert!(q <= p && p <= x.ncols());
+    let n = x.nrows();
+    if n <= ROWS {
+        let mut t = Mat::<f64>::zeros(n, q);
+        faer::linalg::matmul::matmul(
+            t.as_mut(),
+            Accum::Replace,
+            x.rb().subcols(0, p),
+            y,
+            1.0,
+            Par::Seq,
+        );
+        x.subcols_mut(0, q).copy_from(&t);
+        return;
+    }
+    let mid = split(n);
+    let (xt, xb) = x.split_at_row_mut(mid);
+    rayon::join(
+        || rotate_prefix_in_place(xt, y),
+        || rotate_prefix_in_place(xb, y),
+    );
+}
+
 /// `x −= V (Wᵀ x)` for tall `v`, `w` (`n × p`) and `x` (`n × q`); returns `Wᵀ x` (`p × q`).
 pub(crate) fn project(v: MatRef<'_, f64>, w: MatRef<'_, f64>, mut x: MatMut<'_, f64>) -> Mat<f64> {
     let c = at_b(w, x.rb());
@@ -152,6 +180,22 @@ mod tests {
         let mut got = x.clone();
         mul_upper_in_place(got.as_mut(), full.as_ref());
         assert!(max_abs((&got - &want).as_ref()) <= 1e-14 * max_abs(want.as_ref()));
+    }
+
+    #[test]
+    fn prefix_rotation_in_place_equals_the_plain_product() {
+        let n = 2 * ROWS + 501;
+        let x = filled(n, 9, 8);
+        let y = filled(7, 4, 9);
+        let want = x.as_ref().subcols(0, 7) * &y;
+        let mut got = x.clone();
+        rotate_prefix_in_place(got.as_mut(), y.as_ref());
+        assert!(
+            max_abs((got.as_ref().subcols(0, 4) - &want).as_ref())
+                <= 1e-14 * max_abs(want.as_ref())
+        );
+        // the columns past q are untouched
+        assert_eq!(got.as_ref().subcols(4, 5), x.as_ref().subcols(4, 5));
     }
 
     #[test]
