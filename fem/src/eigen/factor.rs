@@ -3,9 +3,8 @@
 //! * **Symbolic phase, once** ([`ShiftedSymbolic::new`]): the union of the lower-triangle
 //!   patterns of `K` and `M`, a fill-reducing ordering (METIS nested dissection of the node
 //!   graph by default; drumvib's own nested dissection, faer's AMD, the identity, or a custom
-//!   permutation) and faer's supernodal
-//!   symbolic Cholesky (`factorize_symbolic_cholesky`, supernodal forced so the pivots can be read
-//!   from the diagonal blocks).
+//!   permutation) and faer's supernodal symbolic Cholesky (`factorize_symbolic_cholesky`,
+//!   supernodal forced so the pivots can be read from the diagonal blocks).
 //! * **Numeric phase, per shift** ([`ShiftedSymbolic::factor`]): `A` is refilled entry by
 //!   entry when `K` and `M` share one pattern (the assembler's do), else by an argsort
 //!   (no pattern work either way) and factored by faer's supernodal `LLᵀ` (positive definite), `LDLᵀ`

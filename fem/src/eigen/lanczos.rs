@@ -63,16 +63,9 @@ use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
 
 use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic};
-use super::spmv::{sym_lower_matmat, sym_lower_mul};
+use super::spmv::{PAR_CHUNKED, sym_lower_matmat, sym_lower_mul};
 use super::tall;
 use super::{EigenError, EigenInfo, EigenParams, EigenSolution, spectral_scale, to_hz};
-
-/// Parallelism of the sparse products `M·U`, `K·Φ` of the iteration, whatever `params.par` (which
-/// sets faer's own parallelism): [`sym_lower_matmat`] splits the columns into fixed chunks run by
-/// rayon, without faer's thread barriers, and gives the same bits for any thread count. On the
-/// 37k cabinet `M·U` for a 6-column block took 30 ms on one thread.
-/// (The thread count in `Par::Rayon` is not read by [`sym_lower_matmat`].)
-const SPMV_PAR: Par = Par::Rayon(std::num::NonZeroUsize::MIN);
 
 /// Models with fewer DOFs than this go to the dense solver.
 const DENSE_FALLBACK_DOFS: usize = 48;
@@ -247,9 +240,11 @@ impl Ctx<'_, '_> {
         self.factor.solve_in_place(x.rb_mut(), self.par);
         self.solve_time += t.elapsed();
     }
+    /// `out = M x`, on rayon's column chunks whatever `par` (faer's own parallelism; see
+    /// [`PAR_CHUNKED`]): on the 37k cabinet a 6-column `M·U` took 30 ms on one thread.
     fn mul_m(&mut self, x: MatRef<'_, f64>, out: MatMut<'_, f64>) {
         self.matvecs += x.ncols();
-        sym_lower_matmat(self.m, x, out, SPMV_PAR);
+        sym_lower_matmat(self.m, x, out, PAR_CHUNKED);
     }
 }
 
@@ -670,7 +665,7 @@ where
     loop {
         // ---- expand the basis to mcap complete columns ----
         while j + b <= mcap {
-            // the block's buffers are reused: at 10⁶ rows an n × 6 block is 48 MB, above
+            // the block's buffers are reused: at 892k rows an n × 6 block is 43 MB, above
             // glibc's largest mmap threshold, so a fresh one costs a mapping and its page faults
             u.copy_from(w.subcols(j, b));
             ctx.solve(u.as_mut());
@@ -763,8 +758,8 @@ where
             // ---- extract, refine by Rayleigh quotients, verify residuals ----
             let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
             let mut phi = tall::a_c(v.subcols(0, j), ysel.as_ref());
-            let mut kp = sym_lower_mul(k, phi.as_ref(), SPMV_PAR);
-            let mut mp = sym_lower_mul(m, phi.as_ref(), SPMV_PAR);
+            let mut kp = sym_lower_mul(k, phi.as_ref(), PAR_CHUNKED);
+            let mut mp = sym_lower_mul(m, phi.as_ref(), PAR_CHUNKED);
             ctx.matvecs += 2 * count;
             let mut lambda = Vec::with_capacity(count);
             for c in 0..count {
@@ -983,7 +978,7 @@ fn rayleigh_ritz(
     par: Par,
 ) -> Option<RitzBlock> {
     let c = x.ncols();
-    let mx = sym_lower_mul(m, x, SPMV_PAR);
+    let mx = sym_lower_mul(m, x, PAR_CHUNKED);
     let g = tall::at_b(x, mx.as_ref());
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
@@ -995,7 +990,7 @@ fn rayleigh_ritz(
     };
     let q = lower_solve(x);
     let mq = lower_solve(mx.as_ref());
-    let kq = sym_lower_mul(k, q.as_ref(), SPMV_PAR);
+    let kq = sym_lower_mul(k, q.as_ref(), PAR_CHUNKED);
     let h = tall::at_b(q.as_ref(), kq.as_ref());
     let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;

@@ -465,9 +465,9 @@ pub(crate) fn residual_floors(
     };
     let gamma = (p(k).max(p(m)) as f64).sqrt() * f64::EPSILON;
     let phia = Mat::<f64>::from_fn(phi.nrows(), phi.ncols(), |i, j| phi[(i, j)].abs());
-    // the products run over fixed column chunks on rayon's pool (see `spmv`); on the 150k
-    // cabinet these four products with copied |K|, |M| patterns took 2.4 s on one thread
-    let par = Par::Rayon(std::num::NonZeroUsize::MIN);
+    // on the 150k cabinet these four products with copied |K|, |M| patterns took 2.4 s on
+    // one thread
+    let par = spmv::PAR_CHUNKED;
     let kp = sym_lower_mul(k, phi, par);
     let mp = sym_lower_mul(m, phi, par);
     let (kv, mv) = (abs_values(k), abs_values(m));

@@ -34,6 +34,11 @@ pub const PANEL: usize = 8;
 /// Columns processed together when they form a node block (6 DOFs per node).
 pub const GROUP: usize = 6;
 
+/// A `Par` that selects the chunked parallel product of [`sym_lower_matmat`] (the thread count
+/// is not read): fixed column chunks on rayon's pool, without faer's thread barriers, the same
+/// bits for any thread count.
+pub(crate) const PAR_CHUNKED: Par = Par::Rayon(std::num::NonZeroUsize::MIN);
+
 /// Stored entries times panel width below which a product stays on one thread.
 const PAR_WORK_THRESHOLD: usize = 1_000_000;
 
