@@ -108,10 +108,16 @@ fn metis_fill_no_worse_than_the_own_nested_dissection_on_the_cabinet() {
 }
 
 #[test]
-fn metis_orders_an_empty_and_a_disconnected_pattern() {
+fn metis_orders_empty_tiny_and_disconnected_patterns() {
     let empty =
         faer::sparse::SymbolicSparseColMat::<usize>::new_checked(0, 0, vec![0], None, vec![]);
     assert!(metis_nested_dissection(empty.as_ref()).unwrap().is_empty());
+    // graphs of one, two and three nodes (one and several DOFs each)
+    for (nx, ny, d) in [(1, 1, 1), (1, 1, 6), (2, 1, 1), (2, 1, 6), (3, 1, 2)] {
+        let (k, _) = grid(nx, ny, d);
+        let fwd = metis_nested_dissection(k.symbolic()).unwrap();
+        assert_permutation(&fwd, nx * ny * d);
+    }
     // two disconnected 6×6 grids of 2-DOF nodes: still a permutation keeping node pairs
     let (k, _) = grid(6, 6, 2);
     let n = k.nrows();
