@@ -73,6 +73,14 @@ pub enum Ordering {
     Custom(Vec<usize>),
 }
 
+/// How [`ShiftedSymbolic`] refills the values of `A = K − σM`.
+enum Refill<'a> {
+    /// `K` and `M` share `A`'s pattern: these are `A`'s values.
+    Shared(Vec<f64>),
+    /// The entries of `K` and then `M` are summed into `A`'s pattern by this argsort.
+    Argsort(&'a Argsort<usize>),
+}
+
 /// Which numeric factorisation of `A = K − σM` to compute.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
@@ -414,33 +422,49 @@ impl ShiftedSymbolic {
         m: SparseColMatRef<'_, usize, f64>,
         sigma: f64,
     ) -> Result<SparseColMat<usize, f64>, EigenError> {
-        if k.nrows() != self.n || m.nrows() != self.n || k.compute_nnz() != self.nnz_k {
-            return Err(EigenError::DimensionMismatch {
-                k: (k.nrows(), k.ncols()),
-                m: (m.nrows(), m.ncols()),
-            });
-        }
-        let Some(argsort) = &self.argsort else {
-            // K and M on the pattern itself (checked when the analysis was made)
-            if m.compute_nnz() != self.nnz_k {
-                return Err(EigenError::DimensionMismatch {
-                    k: (k.nrows(), k.ncols()),
-                    m: (m.nrows(), m.ncols()),
-                });
-            }
-            let vals: Vec<f64> = k
-                .val()
-                .iter()
-                .zip(m.val())
-                .map(|(&kv, &mv)| kv - sigma * mv)
-                .collect();
-            return Ok(SparseColMat::new(self.pattern.clone(), vals));
+        let argsort = match self.shared_values(k, m, sigma)? {
+            Refill::Shared(vals) => return Ok(SparseColMat::new(self.pattern.clone(), vals)),
+            Refill::Argsort(argsort) => argsort,
         };
         let mut vals = Vec::with_capacity(k.compute_nnz() + m.compute_nnz());
         lower_values(k, 1.0, &mut vals);
         lower_values(m, -sigma, &mut vals);
         SparseColMat::new_from_argsort(self.pattern.clone(), argsort, &vals)
             .map_err(|e| EigenError::Factorization(format!("refill of K − σM: {e:?}")))
+    }
+
+    /// The values of `K − σM` on [`Self::assemble`]'s pattern when `K` and `M` share it (entry
+    /// by entry; no copy of the pattern is needed), else the argsort that refills it.
+    ///
+    /// # Errors
+    /// [`EigenError::DimensionMismatch`] if `K`/`M` are not those of the analysis.
+    fn shared_values(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        sigma: f64,
+    ) -> Result<Refill<'_>, EigenError> {
+        let mismatch = || EigenError::DimensionMismatch {
+            k: (k.nrows(), k.ncols()),
+            m: (m.nrows(), m.ncols()),
+        };
+        if k.nrows() != self.n || m.nrows() != self.n || k.compute_nnz() != self.nnz_k {
+            return Err(mismatch());
+        }
+        if let Some(argsort) = &self.argsort {
+            return Ok(Refill::Argsort(argsort));
+        }
+        // K and M on the pattern itself (checked when the analysis was made)
+        if m.compute_nnz() != self.nnz_k {
+            return Err(mismatch());
+        }
+        Ok(Refill::Shared(
+            k.val()
+                .iter()
+                .zip(m.val())
+                .map(|(&kv, &mv)| kv - sigma * mv)
+                .collect(),
+        ))
     }
 
     /// Numeric factorisation of `K − σM`, reusing this symbolic analysis.
@@ -459,7 +483,19 @@ impl ShiftedSymbolic {
         par: Par,
     ) -> Result<ShiftedFactor<'_>, EigenError> {
         let t0 = Instant::now();
-        let a = self.assemble(k, m, sigma)?;
+        // K − σM; on a shared pattern only its values are new (no 50 MB pattern copy per
+        // factorisation on the 37k cabinet)
+        let (shared, owned);
+        let a = match self.shared_values(k, m, sigma)? {
+            Refill::Shared(vals) => {
+                shared = vals;
+                SparseColMatRef::new(self.pattern.as_ref(), &shared)
+            }
+            Refill::Argsort(_) => {
+                owned = self.assemble(k, m, sigma)?;
+                owned.as_ref()
+            }
+        };
         let n = self.n;
         // diagonal of A in permuted order, for the pivot-ratio test
         let mut diag = vec![0.0f64; n];
