@@ -15,9 +15,9 @@ type Sp = SparseColMat<usize, f64>;
 type Trip = Vec<(usize, usize, f64)>;
 
 /// Seeded SplitMix64 in [0, 1).
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 impl Rng {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

@@ -2,41 +2,18 @@
 //! worse than the natural order on a structured grid, METIS's fill no worse than the own one's on
 //! the 2k cabinet, and the same modes as supervariable AMD on the 2k cabinet.
 
-use std::path::Path;
-
 use faer::sparse::{SparseColMat, Triplet};
 use fem::eigen::metis::metis_nested_dissection;
 use fem::eigen::nested::nested_dissection;
 use fem::eigen::{EigenParams, Ordering, ShiftedSymbolic, solve_sparse};
-use fem::element::{MassKind, Material, ShellSection};
-use fem::io::msh::parse_msh;
-use fem::model::ShellModelBuilder;
+
+use crate::ordering::{assert_permutation, cabinet};
 
 type Sp = SparseColMat<usize, f64>;
 
-fn cabinet_2k() -> fem::modal::System {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
-    let bytes = std::fs::read(&path).unwrap();
-    let (mesh, _) = parse_msh(&bytes, "cabinet_2k.msh").unwrap();
-    let model =
-        ShellModelBuilder::new(mesh, ShellSection::new(0.7e-3, Material::steel_reference()))
-            .build()
-            .unwrap();
-    fem::modal::assemble_system(&model, &[], MassKind::Consistent).unwrap()
-}
-
-fn assert_permutation(fwd: &[usize], n: usize) {
-    assert_eq!(fwd.len(), n);
-    let mut seen = vec![false; n];
-    for &f in fwd {
-        assert!(f < n && !seen[f], "entry {f} repeated or out of range");
-        seen[f] = true;
-    }
-}
-
 /// `nx × ny` nodes with `d` DOFs each, 9-point (bilinear quad) coupling, diagonally dominant
 /// lower triangle, and the identity as mass.
-fn grid(nx: usize, ny: usize, d: usize) -> (Sp, Sp) {
+pub(crate) fn grid(nx: usize, ny: usize, d: usize) -> (Sp, Sp) {
     let id = |x: usize, y: usize| y * nx + x;
     let n = nx * ny * d;
     let mut t = Vec::new();
@@ -69,7 +46,7 @@ fn grid(nx: usize, ny: usize, d: usize) -> (Sp, Sp) {
 
 #[test]
 fn nested_dissection_is_a_permutation_of_the_cabinet_dofs() {
-    let sys = cabinet_2k();
+    let sys = cabinet("cabinet_2k.msh");
     let n = sys.k.nrows();
     for fwd in [
         nested_dissection(sys.k.symbolic()).unwrap(),
@@ -92,7 +69,7 @@ fn nested_dissection_is_a_permutation_of_the_cabinet_dofs() {
 fn metis_fill_no_worse_than_the_own_nested_dissection_on_the_cabinet() {
     // measured: on the 37k cabinet nnz(L) 53.0 M against 56.1 M; a few per cent of slack here
     // for the small mesh, where both are close
-    let sys = cabinet_2k();
+    let sys = cabinet("cabinet_2k.msh");
     let (k, m) = (sys.k.as_ref(), sys.m.as_ref());
     let own = ShiftedSymbolic::new(k, m, &Ordering::NestedDissection).unwrap();
     let metis = ShiftedSymbolic::new(k, m, &Ordering::Metis).unwrap();
@@ -172,7 +149,7 @@ fn grid_fill_no_worse_than_natural_order() {
 
 #[test]
 fn cabinet_modes_equal_those_with_supervariable_amd() {
-    let sys = cabinet_2k();
+    let sys = cabinet("cabinet_2k.msh");
     let w = 2.0 * std::f64::consts::PI * fem::modal::FREE_FREE_SHIFT_HZ;
     let solve = |ordering: Ordering| {
         let p = EigenParams {

@@ -7,18 +7,19 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::sparse::{Pair, SymbolicSparseColMat};
 use fem::eigen::nested::nested_dissection;
 use fem::eigen::ordering::{consecutive_supervariables, node_graph, union_pattern};
 use fem::eigen::{EigenParams, Ordering, ShiftedSymbolic, solve_sparse};
 use fem::element::{MassKind, Material, ShellSection};
 use fem::io::msh::parse_msh;
 use fem::model::ShellModelBuilder;
+
+use crate::nested::grid;
 use proptest::prelude::*;
 
-type Sp = SparseColMat<usize, f64>;
-
-fn cabinet(name: &str) -> fem::modal::System {
+/// A bundled cabinet mesh with the reference steel at 0.7 mm, free, assembled.
+pub(crate) fn cabinet(name: &str) -> fem::modal::System {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../meshes/{name}"));
     let bytes = std::fs::read(&path).unwrap();
     let (mesh, _) = parse_msh(&bytes, name).unwrap();
@@ -29,7 +30,7 @@ fn cabinet(name: &str) -> fem::modal::System {
     fem::modal::assemble_system(&model, &[], MassKind::Consistent).unwrap()
 }
 
-fn assert_permutation(fwd: &[usize], n: usize) {
+pub(crate) fn assert_permutation(fwd: &[usize], n: usize) {
     assert_eq!(fwd.len(), n);
     let mut seen = vec![false; n];
     for &f in fwd {
@@ -158,39 +159,6 @@ proptest! {
         let got = union_pattern(ua.as_ref(), sb.as_ref());
         prop_assert_eq!(got.row_idx(), want.row_idx());
     }
-}
-
-/// `nx × ny` nodes with `d` DOFs each, 9-point (bilinear quad) coupling, diagonally dominant
-/// lower triangle, and the identity as mass.
-fn grid(nx: usize, ny: usize, d: usize) -> (Sp, Sp) {
-    let id = |x: usize, y: usize| y * nx + x;
-    let n = nx * ny * d;
-    let mut t = Vec::new();
-    for y in 0..ny {
-        for x in 0..nx {
-            let a = id(x, y);
-            for (dx, dy) in [(0i64, 0i64), (1, 0), (0, 1), (1, 1), (-1, 1)] {
-                let (xx, yy) = (x as i64 + dx, y as i64 + dy);
-                if xx < 0 || xx >= nx as i64 || yy >= ny as i64 {
-                    continue;
-                }
-                let b = id(xx as usize, yy as usize);
-                for p in 0..d {
-                    for q in 0..d {
-                        let (r, c) = (b * d + p, a * d + q);
-                        if r > c {
-                            t.push(Triplet::new(r, c, -0.01));
-                        } else if r == c {
-                            t.push(Triplet::new(r, c, 100.0));
-                        }
-                    }
-                }
-            }
-        }
-    }
-    let k = Sp::try_new_from_triplets(n, n, &t).unwrap();
-    let mt: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
-    (k, Sp::try_new_from_triplets(n, n, &mt).unwrap())
 }
 
 /// On an `N × N` 9-point grid George's nested dissection gives nnz(L) = (31/4) N² log₂ N + O(N²)

@@ -15,18 +15,7 @@ use fem::model::ShellModelBuilder;
 
 type Sp = SparseColMat<usize, f64>;
 
-/// Seeded SplitMix64 in [0, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use crate::eigen::Rng;
 
 /// The reference-steel, 0.7 mm cabinet clamped at the feet: (K, M) lower triangles.
 pub(crate) fn cabinet(name: &str) -> (Sp, Sp) {
