@@ -329,17 +329,16 @@ where
                 )));
             }
             let sigma = (2.0 * std::f64::consts::PI * fc).powi(2);
-            let f = sym
-                .factor(
-                    kii.as_ref(),
-                    mii.as_ref(),
-                    sigma,
-                    params.indefinite_factor,
-                    params.pivot_tolerance,
-                    params.par,
-                )
-                .map_err(singular)?;
-            f.inertia().negative
+            sym.inertia(
+                kii.as_ref(),
+                mii.as_ref(),
+                sigma,
+                params.indefinite_factor,
+                params.pivot_tolerance,
+                params.par,
+            )
+            .map_err(singular)?
+            .negative
         }
     };
     // T = [I 0; Ψ Φ], K̂ = TᵀKT, M̂ = TᵀMT, orthonormalisation, then the caller's `after`.
