@@ -43,8 +43,6 @@ use faer::{Conj, MatMut, Par, Side};
 
 use super::EigenError;
 
-#[path = "multifrontal.rs"]
-mod multifrontal;
 #[path = "split.rs"]
 mod split;
 
@@ -484,41 +482,6 @@ impl ShiftedSymbolic {
         pivot_tolerance: f64,
         par: Par,
     ) -> Result<ShiftedFactor<'_>, EigenError> {
-        self.factor_impl(k, m, sigma, kind, pivot_tolerance, par, true)
-    }
-
-    /// The inertia of `K − σM` (a Sturm count), with the pivot checks of [`Self::factor`]. On a
-    /// split factorisation the factor is not stored: each supernode's block lives in a reused
-    /// buffer (on the 37k cabinet 424 MB less peak memory than [`Self::factor`]).
-    ///
-    /// # Errors
-    /// As [`Self::factor`].
-    pub fn inertia(
-        &self,
-        k: SparseColMatRef<'_, usize, f64>,
-        m: SparseColMatRef<'_, usize, f64>,
-        sigma: f64,
-        kind: FactorKind,
-        pivot_tolerance: f64,
-        par: Par,
-    ) -> Result<Inertia, EigenError> {
-        self.factor_impl(k, m, sigma, kind, pivot_tolerance, par, false)
-            .map(|f| f.inertia())
-    }
-
-    /// [`Self::factor`]; with `store = false` a split factor's values are not kept (only its
-    /// inertia and pivot statistics are valid: [`Self::inertia`]).
-    #[allow(clippy::too_many_arguments)]
-    fn factor_impl(
-        &self,
-        k: SparseColMatRef<'_, usize, f64>,
-        m: SparseColMatRef<'_, usize, f64>,
-        sigma: f64,
-        kind: FactorKind,
-        pivot_tolerance: f64,
-        par: Par,
-        store: bool,
-    ) -> Result<ShiftedFactor<'_>, EigenError> {
         let t0 = Instant::now();
         // K − σM; on a shared pattern only its values are new (no 50 MB pattern copy per
         // factorisation on the 37k cabinet)
@@ -557,7 +520,6 @@ impl ShiftedSymbolic {
                 kind,
                 pivot_tolerance,
                 par,
-                store,
             )?;
             if let split::SplitOutcome::Done(sf) = out {
                 return Ok(ShiftedFactor {

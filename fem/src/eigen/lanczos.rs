@@ -199,7 +199,7 @@ fn sturm_inner(
 ) -> Result<usize, EigenError> {
     info.factorizations += 1;
     let t = Instant::now();
-    let f = sym.inertia(
+    let f = sym.factor(
         k,
         m,
         sigma_c,
@@ -208,7 +208,7 @@ fn sturm_inner(
         params.par,
     );
     info.factorization_time += t.elapsed();
-    let expected = f?.negative;
+    let expected = f?.inertia().negative;
     let found = eigenvalues.iter().filter(|&&l| l < sigma_c).count();
     info.sturm_count = expected;
     info.sturm_shift = sigma_c;

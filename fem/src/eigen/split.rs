@@ -2,10 +2,13 @@
 //! concurrently (one core each); see [`super::ShiftedSymbolic::new_with_split`] and the
 //! measurements at [`super::ShiftedSymbolic::SPLIT_MIN_DOFS`].
 //!
-//! Each half is factored by the multifrontal method (`multifrontal.rs`) stopped before the
-//! separator columns: it returns `G_h − A_SS = −A_Sh A_hh⁻¹ A_hS` directly, as the sum of the
-//! update matrices that land on the separator, with no product formed. Only the separator nodes
-//! coupled to half `h` (`S_h ⊆ S`) enter `B_h`: the other rows of that sum vanish.
+//! Where the separator rows `S_h` form exactly the last supernode of `B_h`, `G_h` is read off
+//! faer's own assembly instead of being factored and multiplied back: the first separator
+//! diagonal entry of `B_h` is set to NaN, faer's numeric factorisation stops with a pivot error
+//! at that column after it has assembled `A_SS − U_h` into the supernode (its left-looking
+//! loop), and `U_h[0,0] = Σ_c L[n_h,c]² d_c` is summed from the half's columns. Otherwise (a
+//! supernode mixing half and separator columns) `G_h = L⁽ʰ⁾D⁽ʰ⁾L⁽ʰ⁾ᵀ` is formed. Only the
+//! separator nodes coupled to half `h` (`S_h ⊆ S`) enter `B_h`: the other rows of `U_h` vanish.
 //!
 //! # Block formulas
 //! In a nested-dissection order the top separator `S` is numbered last and no entry couples
@@ -18,7 +21,7 @@
 //! ```
 //!
 //! (`D = I` for `LLᵀ`). Each `B_h = A[h∪S, h∪S]` is a principal submatrix of `A`; its
-//! supernodal factor ([`FactorKind::Llt`] or `LDLᵀ` without pivoting) is
+//! supernodal factor (faer, [`FactorKind::Llt`] or `LDLᵀ` without pivoting) is
 //! `B_h = [L_hh 0; LS_h L⁽ʰ⁾] diag(D_h, D⁽ʰ⁾) [..]ᵀ` with the **same** `L_hh`, `D_h`, `LS_h` as the
 //! factor of `A` (the first `n_h` pivots of `B_h` are those of `A_hh`) and
 //! `G_h := L⁽ʰ⁾ D⁽ʰ⁾ L⁽ʰ⁾ᵀ = A_SS − LS_h D_h LS_hᵀ = A_SS − A_Sh A_hh⁻¹ A_hS`. The Schur complement
@@ -49,22 +52,23 @@
 //! # Stability
 //! The halves' factors are ordinary Cholesky factors of principal submatrices of `A`, so they
 //! carry Cholesky's backward error `|ΔB_h| ≤ γ_{c}|L̂||L̂ᵀ|` (Higham, *Accuracy and Stability
-//! of Numerical Algorithms*, 2nd ed., SIAM 2002, Theorem 10.3 and §10.1.1). The only new operation
-//! is the sum `Ŝ = A_SS + Σ_h (G_h − A_SS)` of the halves' update matrices (the multifrontal
-//! method forms `G_h − A_SS` exactly as the left-looking one would accumulate it into the
-//! separator's columns); for a positive definite `A`,
+//! of Numerical Algorithms*, 2nd ed., SIAM 2002, Theorem 10.3 and §10.1.1). The only new operations
+//! are forming `G_h = L⁽ʰ⁾L⁽ʰ⁾ᵀ` and `G₁ + G₂ − A_SS`; for a positive definite `A`,
 //! `0 ≼ Ŝ ≼ G_h ≼ A_SS`, so `‖G_h‖₂ ≤ ‖A_SS‖₂` and the rounding error of these sums is
 //! `O(ε‖A_SS‖) ≤ O(ε‖A‖)`: it is a perturbation of `A_SS` (of `A`) of the same order as the
 //! backward error of plain Cholesky (Higham, Theorem 10.4: `‖ΔA‖₂ ≤ c n² ε ‖A‖₂`), and `Ŝ`'s dense
 //! Cholesky adds its own `O(ε‖Ŝ‖)`. The computed factor is thus the exact factor of `A + ΔA` with
 //! `‖ΔA‖ = O(ε‖A‖)`, as for the unsplit factorisation. For an indefinite shift the halves use
 //! `LDLᵀ` without pivoting (as Bathe's SSPACE and most FE Sturm checks do, *Finite Element
-//! Procedures*, §11.4.3): Bunch–Kaufman pivoting inside the halves would permute half and
-//! separator columns into one another. That carries no stability bound (Higham §11.1); a zero or tiny pivot on that path therefore falls
+//! Procedures*, §11.4.3): faer's intranode Bunch–Kaufman would permute inside supernodes, which can
+//! mix half and separator columns in one supernode and make the `S` block hard to extract. That
+//! carries no stability bound (Higham §11.1); a zero or tiny pivot on that path therefore falls
 //! back to the unsplit intranode `LBLᵀ` when `LBLᵀ` was asked for.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::{LdltError, LdltRegularization};
 use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::linalg::matmul::triangular::BlockStructure;
 use faer::perm::PermRef;
 use faer::prelude::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::SupernodalThreshold;
@@ -76,7 +80,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
-use super::{FactorKind, Inertia, multifrontal};
+use super::{FactorKind, Inertia};
 use crate::eigen::EigenError;
 
 /// Largest separator handled densely (`s² · 8` bytes per dense block: 512 MB at 8000). The
@@ -101,6 +105,10 @@ struct HalfSymbolic {
     src: Vec<usize>,
     symbolic: SymbolicCholesky<usize>,
     flops: f64,
+    /// Index into the refill values of one contribution to the first separator diagonal entry
+    /// `B_h[n_h, n_h]`, when the separator is exactly the last supernode of `B_h` (see
+    /// [`SplitSymbolic::factor_half`]: `G_h` is then read off faer's assembly, unfactored).
+    stop_at: Option<usize>,
 }
 
 /// Symbolic split of `A` at its top separator.
@@ -347,7 +355,18 @@ impl HalfSymbolic {
             params,
         )
         .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky of a half: {e:?}")))?;
-        let flops = supernodal(&symbolic).map_or(f64::NAN, flops_of);
+        let nh = pos.len();
+        let sn = supernodal(&symbolic);
+        let flops = sn.map_or(f64::NAN, flops_of);
+        let last_is_separator = sn.is_some_and(|s| {
+            let k = s.n_supernodes();
+            ns > 0 && k > 0 && s.supernode_begin()[k - 1] == nh && s.supernode_end()[k - 1] == m
+        });
+        let stop_at = if last_is_separator {
+            pairs.iter().position(|p| p.row == nh && p.col == nh)
+        } else {
+            None
+        };
         Ok(Self {
             pos,
             sep,
@@ -356,6 +375,7 @@ impl HalfSymbolic {
             src,
             symbolic,
             flops,
+            stop_at,
         })
     }
 
@@ -458,61 +478,166 @@ pub(super) enum SplitOutcome {
 }
 
 impl SplitSymbolic {
-    /// Multifrontal factorisation of half `h` ([`multifrontal::factor`] stopped at the
-    /// separator): the pivots of `A_hh`, the factor with its separator block set to the identity
-    /// (for the solves, see the module docs), and `G_h − A_SS = −A_Sh A_hh⁻¹ A_hS` on
-    /// `S_h × S_h` (lower triangle), the sum of the update matrices that land on the separator.
-    /// With `store = false` the factor is not kept (an inertia count) and `values` is empty.
     fn factor_half(
         &self,
         h: usize,
         a_val: &[f64],
         ldlt: bool,
-        store: bool,
-    ) -> Result<(HalfNumeric, Vec<f64>, Mat<f64>), HalfFail> {
-        let fail = |column| {
-            if ldlt {
-                HalfFail::Zero(column)
-            } else {
-                HalfFail::NotPositive(column)
-            }
-        };
+    ) -> Result<(HalfNumeric, Vec<f64>, Mat<f64>, f64), HalfFail> {
         let half = &self.halves[h];
         let nh = half.pos.len();
-        let vals: Vec<f64> = half.src.iter().map(|&e| a_val[e]).collect();
+        let ns = half.sep.len();
+        let mut vals: Vec<f64> = half.src.iter().map(|&e| a_val[e]).collect();
+        if let Some(k) = half.stop_at {
+            vals[k] = f64::NAN;
+        }
         let b = SparseColMat::new_from_argsort(half.pattern.clone(), &half.argsort, &vals)
             .map_err(|e| {
                 HalfFail::Other(EigenError::Factorization(format!(
                     "refill of a half: {e:?}"
                 )))
             })?;
-        drop(vals);
-        let s = half.sn();
-        let mut piv = Vec::with_capacity(nh);
-        if !store {
-            let g = multifrontal::factor(s, b.as_ref(), ldlt, nh, None, &mut piv)
-                .map_err(|f| fail(f.column))?;
-            return Ok((HalfNumeric { values: Vec::new() }, piv, g));
+        let sym = &half.symbolic;
+        let par = Par::Seq;
+        let req = if ldlt {
+            sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
+        } else {
+            sym.factorize_numeric_llt_scratch::<f64>(par, Default::default())
+        };
+        let mut mem = MemBuffer::try_new(req).map_err(|_| {
+            HalfFail::Other(EigenError::Factorization(
+                "out of memory for a half's factorisation".into(),
+            ))
+        })?;
+        let stack = MemStack::new(&mut mem);
+        let mut values = vec![0.0f64; sym.len_val()];
+        if ldlt {
+            let r = sym.factorize_numeric_ldlt::<f64>(
+                &mut values,
+                b.as_ref(),
+                Side::Lower,
+                LdltRegularization::default(),
+                par,
+                stack,
+                Default::default(),
+            );
+            match (r, half.stop_at) {
+                (Err(LdltError::ZeroPivot { index }), Some(_)) if index == nh => {}
+                (Err(LdltError::ZeroPivot { index }), _) => return Err(HalfFail::Zero(index)),
+                (Ok(_), Some(_)) => return Err(HalfFail::Zero(nh)),
+                (Ok(_), None) => {}
+            }
+        } else {
+            let r = sym.factorize_numeric_llt::<f64>(
+                &mut values,
+                b.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                par,
+                stack,
+                Default::default(),
+            );
+            match (r, half.stop_at) {
+                (Err(LltError::NonPositivePivot { index }), Some(_)) if index == nh => {}
+                (Err(LltError::NonPositivePivot { index }), _) => {
+                    return Err(HalfFail::NotPositive(index));
+                }
+                (Ok(_), Some(_)) => return Err(HalfFail::Zero(nh)),
+                (Ok(_), None) => {}
+            }
         }
-        // written, not `vec![0.0; _]`: calloc's untouched pages are first read as the shared
-        // zero page and then faulted again, with a TLB shootdown, on the first write
-        let mut values = Vec::with_capacity(s.len_val());
-        values.resize(s.len_val(), 0.0f64);
-        let g = multifrontal::factor(s, b.as_ref(), ldlt, nh, Some(&mut values), &mut piv)
-            .map_err(|f| fail(f.column))?;
         drop(b);
-        // the (unfactored, zero) separator block becomes the identity
+        // pivots of A_hh, L⁽ʰ⁾ extracted and replaced by the identity
+        let s = half.sn();
         let (begin, end) = (s.supernode_begin(), s.supernode_end());
         let (cpv, nps) = (s.col_ptr_for_val(), s.nnz_per_super());
+        let rows = s.row_idx();
+        let cpr = s.col_ptr_for_row_idx();
+        let mut piv = Vec::with_capacity(nh);
+        let mut lss = Mat::<f64>::zeros(ns, ns);
         for sn in 0..s.n_supernodes() {
             let (b0, e0) = (begin[sn], end[sn]);
             let nc = e0 - b0;
-            let nr = nc + nps[sn];
-            for jl in nh.saturating_sub(b0)..nc {
-                values[cpv[sn] + jl * nr + jl] = 1.0;
+            let pat = &rows[cpr[sn]..][..nps[sn]];
+            let nr = nc + pat.len();
+            let blk = &mut values[cpv[sn]..cpv[sn] + nr * nc];
+            for jl in 0..nc {
+                let j = b0 + jl;
+                let col = &mut blk[jl * nr..(jl + 1) * nr];
+                if j < nh {
+                    let d = col[jl];
+                    piv.push(if ldlt { d } else { d * d });
+                    continue;
+                }
+                let js = j - nh;
+                for (r, v) in col.iter_mut().enumerate().skip(jl) {
+                    let i = if r < nc { b0 + r } else { pat[r - nc] };
+                    lss[(i - nh, js)] = *v;
+                    *v = if r == jl { 1.0 } else { 0.0 };
+                }
             }
         }
-        Ok((HalfNumeric { values }, piv, g))
+        if half.stop_at.is_some() {
+            // faer stopped at the NaN on the separator's first pivot, after assembling the
+            // separator supernode: `lss` holds `G_h = A_SS − U_h` except at (0, 0), where
+            // `U_h[0,0] = Σ_c L[n_h, c]² d_c` over the half's columns c (d_c = 1 for LLᵀ).
+            let mut u00 = 0.0;
+            for sn in 0..s.n_supernodes() {
+                let (b0, e0) = (begin[sn], end[sn]);
+                if b0 >= nh {
+                    break;
+                }
+                let pat = &rows[cpr[sn]..][..nps[sn]];
+                let nc = e0 - b0;
+                let nr = nc + pat.len();
+                if let Ok(r) = pat.binary_search(&nh) {
+                    for jl in 0..nc {
+                        let col = &values[cpv[sn] + jl * nr..][..nr];
+                        let l = col[nc + r];
+                        u00 += if ldlt { l * l * col[jl] } else { l * l };
+                    }
+                }
+            }
+            lss[(0, 0)] = f64::NAN;
+            return Ok((HalfNumeric { values }, piv, lss, u00));
+        }
+        // G_h = L⁽ʰ⁾ D⁽ʰ⁾ L⁽ʰ⁾ᵀ (lower triangle)
+        let mut g = Mat::<f64>::zeros(ns, ns);
+        if ns > 0 {
+            if ldlt {
+                let mut w = lss.clone();
+                for j in 0..ns {
+                    let d = lss[(j, j)];
+                    for i in j + 1..ns {
+                        w[(i, j)] *= d;
+                    }
+                }
+                faer::linalg::matmul::triangular::matmul(
+                    g.as_mut(),
+                    BlockStructure::TriangularLower,
+                    Accum::Replace,
+                    w.as_ref(),
+                    BlockStructure::TriangularLower,
+                    lss.transpose(),
+                    BlockStructure::UnitTriangularUpper,
+                    1.0,
+                    par,
+                );
+            } else {
+                faer::linalg::matmul::triangular::matmul(
+                    g.as_mut(),
+                    BlockStructure::TriangularLower,
+                    Accum::Replace,
+                    lss.as_ref(),
+                    BlockStructure::TriangularLower,
+                    lss.transpose(),
+                    BlockStructure::TriangularUpper,
+                    1.0,
+                    par,
+                );
+            }
+        }
+        Ok((HalfNumeric { values }, piv, g, f64::NAN))
     }
 
     /// Numeric split factorisation of `A` (lower triangle in original order, values on the
@@ -528,13 +653,12 @@ impl SplitSymbolic {
         kind: FactorKind,
         tol: f64,
         par: Par,
-        store: bool,
     ) -> Result<SplitOutcome, EigenError> {
         let ldlt = kind != FactorKind::Llt;
         let a_val = a.val();
         let (r0, r1) = rayon::join(
-            || self.factor_half(0, a_val, ldlt, store),
-            || self.factor_half(1, a_val, ldlt, store),
+            || self.factor_half(0, a_val, ldlt),
+            || self.factor_half(1, a_val, ldlt),
         );
         let n = self.n;
         let ns = self.ns;
@@ -571,23 +695,27 @@ impl SplitSymbolic {
                 }
             }
         }
-        let (h1, p1, g1) = ok.pop().expect("two halves");
-        let (h0, p0, g0) = ok.pop().expect("two halves");
+        let (h1, p1, mut g1, u1) = ok.pop().expect("two halves");
+        let (h0, p0, mut g0, u0) = ok.pop().expect("two halves");
         // Ŝ = A_SS + Σ_h (G_h − A_SS) on S_h × S_h (lower triangle; S_h ascending)
-        let mut schur = Mat::<f64>::zeros(ns, ns);
+        let mut ass = Mat::<f64>::zeros(ns, ns);
         for &(e, i, j) in &self.ass {
-            schur[(i, j)] += a_val[e];
+            ass[(i, j)] += a_val[e];
         }
-        for (h, g) in [(0, &g0), (1, &g1)] {
+        let mut schur = ass.clone();
+        for (h, g, u) in [(0, &mut g0, u0), (1, &mut g1, u1)] {
             let sep = &self.halves[h].sep;
+            if self.halves[h].stop_at.is_some() {
+                // G_h[0,0] of a half stopped at its first separator pivot: A_SS[0,0] − U_h[0,0]
+                g[(0, 0)] = ass[(sep[0], sep[0])] - u;
+            }
             for (jl, &sj) in sep.iter().enumerate() {
-                let dst = schur.col_as_slice_mut(sj);
-                for (&si, &v) in sep[jl..].iter().zip(&g.col_as_slice(jl)[jl..]) {
-                    dst[si] += v;
+                for (il, &si) in sep.iter().enumerate().skip(jl) {
+                    schur[(si, sj)] += g[(il, jl)] - ass[(si, sj)];
                 }
             }
         }
-        drop((g0, g1));
+        drop((ass, g0, g1));
         let mut g0 = schur;
         let mut scan = PivotScan {
             diag,

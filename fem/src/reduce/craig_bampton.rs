@@ -329,16 +329,17 @@ where
                 )));
             }
             let sigma = (2.0 * std::f64::consts::PI * fc).powi(2);
-            sym.inertia(
-                kii.as_ref(),
-                mii.as_ref(),
-                sigma,
-                params.indefinite_factor,
-                params.pivot_tolerance,
-                params.par,
-            )
-            .map_err(singular)?
-            .negative
+            let f = sym
+                .factor(
+                    kii.as_ref(),
+                    mii.as_ref(),
+                    sigma,
+                    params.indefinite_factor,
+                    params.pivot_tolerance,
+                    params.par,
+                )
+                .map_err(singular)?;
+            f.inertia().negative
         }
     };
     // T = [I 0; Ψ Φ], K̂ = TᵀKT, M̂ = TᵀMT, orthonormalisation, then the caller's `after`.
