@@ -3,7 +3,8 @@
 //! points, 20 fixed-interface modes).
 //!
 //! `cargo run --release -p fem --example reduce_bench -- MESH [--gasket] [--modes N]
-//! [--ordering amd|node] [--block B] [--basis COLS] [--tol T] [--rayon] [--no-stress]`
+//! [--ordering metis|nd|amd|node] [--block B] [--basis COLS] [--tol T] [--residual R] [--rayon]
+//! [--no-stress]`
 use std::time::Instant;
 
 use fem::constraint::Fix;
@@ -31,6 +32,10 @@ fn main() {
                 opts.eigen.tolerance = args[i + 1].parse().expect("tol");
                 i += 1;
             }
+            "--residual" => {
+                opts.eigen.residual_target = args[i + 1].parse().expect("residual");
+                i += 1;
+            }
             "--basis" => {
                 opts.eigen.max_basis = Some(args[i + 1].parse().expect("basis"));
                 i += 1;
@@ -42,6 +47,8 @@ fn main() {
             "--ordering" => {
                 opts.eigen.ordering = match args[i + 1].as_str() {
                     "amd" => Ordering::Amd,
+                    "metis" => Ordering::Metis,
+                    "nd" => Ordering::NestedDissection,
                     _ => Ordering::SupervariableAmd,
                 };
                 i += 1;
