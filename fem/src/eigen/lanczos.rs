@@ -777,8 +777,11 @@ where
             let mut idx: Vec<usize> = (0..count).collect();
             idx.sort_by(|&a, &c| lambda[a].total_cmp(&lambda[c]));
             let lambda: Vec<f64> = idx.iter().map(|&i| lambda[i]).collect();
-            let permute = |a: &Mat<f64>| Mat::<f64>::from_fn(n, count, |r, c| a[(r, idx[c])]);
-            let (mut phi, kp, mut mp) = (permute(&phi), permute(&kp), permute(&mp));
+            // columns reordered in place (no n × count copies: element-wise `from_fn` copies of
+            // the three blocks cost 0.29 s for 20 modes on the 37k cabinet)
+            for a in [&mut phi, &mut kp, &mut mp] {
+                tall::permute_cols_in_place(a.as_mut(), &idx);
+            }
             let mut lambda = lambda;
             let mut n_rigid = lambda.iter().filter(|l| l.abs() <= rigid_thr).count();
             // K φ and M φ are at hand: the residuals need no further products
@@ -982,11 +985,16 @@ fn rayleigh_ritz(
     let g = tall::at_b(x, mx.as_ref());
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
-    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ (and M Q = (M X) L⁻ᵀ alike)
+    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ (and M Q = (M X) L⁻ᵀ alike), solved on the transposed view of
+    // one copy (two explicit transposes of the n × c blocks cost 0.38 s for 20 modes on the 37k)
     let lower_solve = |a: MatRef<'_, f64>| {
-        let mut at = a.transpose().to_owned();
-        faer::linalg::triangular_solve::solve_lower_triangular_in_place(llt.L(), at.as_mut(), par);
-        at.transpose().to_owned()
+        let mut q = a.to_owned();
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+            llt.L(),
+            q.as_mut().transpose_mut(),
+            par,
+        );
+        q
     };
     let q = lower_solve(x);
     let mq = lower_solve(mx.as_ref());

@@ -127,6 +127,45 @@ pub(crate) fn project(v: MatRef<'_, f64>, w: MatRef<'_, f64>, mut x: MatMut<'_, 
     c
 }
 
+/// Reorders the columns of `a` in place so that new column `c` is old column `idx[c]`
+/// (`idx` a permutation of `0..a.ncols()`), following the permutation's cycles with one column
+/// of scratch.
+pub(crate) fn permute_cols_in_place(mut a: MatMut<'_, f64>, idx: &[usize]) {
+    let p = a.ncols();
+    debug_assert_eq!(idx.len(), p);
+    let mut done = vec![false; p];
+    let mut tmp = vec![0.0f64; a.nrows()];
+    for start in 0..p {
+        if done[start] || idx[start] == start {
+            done[start] = true;
+            continue;
+        }
+        // cycle start ← idx[start] ← idx[idx[start]] ← … ← start
+        for (t, v) in tmp.iter_mut().zip(a.rb().col(start).iter()) {
+            *t = *v;
+        }
+        let mut c = start;
+        loop {
+            done[c] = true;
+            let from = idx[c];
+            if from == start {
+                for (d, t) in a.rb_mut().col_mut(c).iter_mut().zip(&tmp) {
+                    *d = *t;
+                }
+                break;
+            }
+            if from > c {
+                let (l, r) = a.rb_mut().split_at_col_mut(from);
+                l.col_mut(c).copy_from(r.rb().col(0));
+            } else {
+                let (l, r) = a.rb_mut().split_at_col_mut(c);
+                r.col_mut(0).copy_from(l.rb().col(from));
+            }
+            c = from;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,6 +188,23 @@ mod tests {
             }
         }
         m
+    }
+
+    #[test]
+    fn columns_are_permuted_in_place() {
+        let a = filled(37, 7, 9);
+        for idx in [
+            vec![0, 1, 2, 3, 4, 5, 6],
+            vec![6, 5, 4, 3, 2, 1, 0],
+            vec![1, 2, 0, 4, 3, 6, 5],
+            vec![3, 0, 6, 1, 5, 2, 4],
+        ] {
+            let mut b = a.clone();
+            permute_cols_in_place(b.as_mut(), &idx);
+            for (c, &f) in idx.iter().enumerate() {
+                assert!(b.col(c) == a.col(f), "column {c} should be old column {f}");
+            }
+        }
     }
 
     #[test]
