@@ -817,7 +817,7 @@ where
                 refine_steps += 1;
                 let mut x = mp.clone();
                 ctx.solve(x.as_mut());
-                if let Some((l2, p2, kp2, mp2)) = rayleigh_ritz(k, m, x.as_ref(), ctx.par) {
+                if let Some((l2, p2, kp2, mp2)) = rayleigh_ritz(k, m, x, ctx.par) {
                     ctx.matvecs += 2 * count;
                     let nr2 = l2.iter().filter(|l| l.abs() <= rigid_thr).count();
                     let r2 = residuals_from(kp2.as_ref(), mp2.as_ref(), &l2, nr2, scale);
@@ -973,42 +973,40 @@ type RitzBlock = (Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
 /// Rayleigh–Ritz on the span of `x`: M-orthonormalise (Cholesky of `XᵀMX`), solve the small
 /// symmetric problem `QᵀKQ u = λ u`, return the eigenvalues ascending, `φ = Q U`
 /// (M-normalised), `Kφ = (KQ) U` and `Mφ = (MX) L⁻ᵀ U`. `None` if `XᵀMX` is not positive
-/// definite.
+/// definite. `x` is consumed: `Q` and `φ` take its place, and `MX`'s buffer becomes `Mφ`
+/// (on this host every fresh n × c block costs its page faults, about 0.6 ms per MB).
 fn rayleigh_ritz(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
-    x: MatRef<'_, f64>,
+    x: Mat<f64>,
     par: Par,
 ) -> Option<RitzBlock> {
     let c = x.ncols();
-    let mx = sym_lower_mul(m, x, PAR_CHUNKED);
-    let g = tall::at_b(x, mx.as_ref());
+    let mx = sym_lower_mul(m, x.as_ref(), PAR_CHUNKED);
+    let g = tall::at_b(x.as_ref(), mx.as_ref());
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
-    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ (and M Q = (M X) L⁻ᵀ alike), solved on the transposed view of
-    // one copy (two explicit transposes of the n × c blocks cost 0.38 s for 20 modes on the 37k)
-    let lower_solve = |a: MatRef<'_, f64>| {
-        let mut q = a.to_owned();
+    // Q = X L⁻ᵀ  ⇔  Qᵀ = L⁻¹ Xᵀ (and M Q = (M X) L⁻ᵀ alike), solved in place on the transposed
+    // view (two explicit transposes of the n × c blocks cost 0.38 s for 20 modes on the 37k)
+    let lower_solve = |mut a: Mat<f64>| {
         faer::linalg::triangular_solve::solve_lower_triangular_in_place(
             llt.L(),
-            q.as_mut().transpose_mut(),
+            a.as_mut().transpose_mut(),
             par,
         );
-        q
+        a
     };
-    let q = lower_solve(x);
-    let mq = lower_solve(mx.as_ref());
-    let kq = sym_lower_mul(k, q.as_ref(), PAR_CHUNKED);
+    let mut q = lower_solve(x);
+    let mut mq = lower_solve(mx);
+    let mut kq = sym_lower_mul(k, q.as_ref(), PAR_CHUNKED);
     let h = tall::at_b(q.as_ref(), kq.as_ref());
     let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;
     let lam: Vec<f64> = (0..c).map(|i| evd.S().column_vector()[i]).collect();
-    Some((
-        lam,
-        tall::a_c(q.as_ref(), evd.U()),
-        tall::a_c(kq.as_ref(), evd.U()),
-        tall::a_c(mq.as_ref(), evd.U()),
-    ))
+    for a in [&mut q, &mut kq, &mut mq] {
+        tall::rotate_prefix_in_place(a.as_mut(), evd.U());
+    }
+    Some((lam, q, kq, mq))
 }
 
 /// Relative residuals from `Kφ` and `Mφ` (see [`EigenSolution::relative_residuals`]).
