@@ -1,6 +1,6 @@
 //! A/B timing of the sparse eigen-solver on a mesh (reference steel, 0.7 mm).
 //!
-//! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering amd|node]
+//! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering metis|nd|node|amd|identity]
 //! [--block B] [--basis M] [--tol T] [--shift-hz F] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--repeat R]]`
 //!
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
@@ -31,12 +31,7 @@ fn main() {
                 i += 1;
             }
             "--ordering" => {
-                params.ordering = match args[i + 1].as_str() {
-                    "amd" => Ordering::Amd,
-                    "metis" => Ordering::Metis,
-                    "nd" => Ordering::NestedDissection,
-                    _ => Ordering::SupervariableAmd,
-                };
+                params.ordering = args[i + 1].parse::<Ordering>().expect("--ordering");
                 i += 1;
             }
             "--block" => {

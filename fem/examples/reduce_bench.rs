@@ -3,7 +3,7 @@
 //! points, 20 fixed-interface modes).
 //!
 //! `cargo run --release -p fem --example reduce_bench -- MESH [--gasket] [--modes N]
-//! [--ordering metis|nd|amd|node] [--block B] [--basis COLS] [--tol T] [--residual R] [--rayon]
+//! [--ordering metis|nd|node|amd|identity] [--block B] [--basis COLS] [--tol T] [--residual R] [--rayon]
 //! [--no-stress]`
 use std::time::Instant;
 
@@ -45,12 +45,7 @@ fn main() {
                 i += 1;
             }
             "--ordering" => {
-                opts.eigen.ordering = match args[i + 1].as_str() {
-                    "amd" => Ordering::Amd,
-                    "metis" => Ordering::Metis,
-                    "nd" => Ordering::NestedDissection,
-                    _ => Ordering::SupervariableAmd,
-                };
+                opts.eigen.ordering = args[i + 1].parse::<Ordering>().expect("--ordering");
                 i += 1;
             }
             a => panic!("unknown argument {a}"),

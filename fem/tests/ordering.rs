@@ -245,3 +245,21 @@ fn cabinet_modes_equal_those_with_dof_amd() {
         assert!((x - y).abs() <= tol, "mode {i}: AMD {x} vs ND {y}");
     }
 }
+
+#[test]
+fn ordering_names_parse_and_unknown_ones_are_refused() {
+    for (name, want) in [
+        ("metis", Ordering::Metis),
+        ("nd", Ordering::NestedDissection),
+        ("node", Ordering::SupervariableAmd),
+        ("amd", Ordering::Amd),
+        ("identity", Ordering::Identity),
+    ] {
+        assert_eq!(name.parse::<Ordering>(), Ok(want));
+    }
+    let err = "metsi".parse::<Ordering>().expect_err("unknown name");
+    assert!(
+        err.contains("metsi") && err.contains("expected metis"),
+        "{err}"
+    );
+}

@@ -73,6 +73,25 @@ pub enum Ordering {
     Custom(Vec<usize>),
 }
 
+impl std::str::FromStr for Ordering {
+    type Err = String;
+
+    /// `metis`, `nd` (drumvib's own nested dissection), `node` (supervariable AMD), `amd`
+    /// (AMD on the DOF graph) or `identity`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "metis" => Ok(Self::Metis),
+            "nd" => Ok(Self::NestedDissection),
+            "node" => Ok(Self::SupervariableAmd),
+            "amd" => Ok(Self::Amd),
+            "identity" => Ok(Self::Identity),
+            _ => Err(format!(
+                "unknown ordering '{s}': expected metis, nd, node, amd or identity"
+            )),
+        }
+    }
+}
+
 /// How [`ShiftedSymbolic`] refills the values of `A = K − σM`.
 enum Refill<'a> {
     /// `K` and `M` share `A`'s pattern: these are `A`'s values.
