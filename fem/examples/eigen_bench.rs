@@ -1,8 +1,9 @@
 //! A/B timing of the sparse eigen-solver on a mesh (reference steel, 0.7 mm).
 //!
 //! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering metis|nd|node|amd|identity]
-//! [--block B] [--basis M] [--tol T] [--shift-hz F] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--repeat R]]`
+//! [--block B] [--basis M] [--tol T] [--shift-hz F] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--solve-only] [--repeat R]]`
 //!
+//! `--factor-only --solve-only` skips the factorisation timings (one `LLᵀ` for the solves).
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
 //! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
 //! medians of wall and process CPU time), with the factorisation split at the top separator
@@ -50,7 +51,7 @@ fn main() {
                 params.n_modes = args[i + 1].parse().expect("modes");
                 i += 1;
             }
-            "--factor-only" | "--no-split" | "--split" => {}
+            "--factor-only" | "--no-split" | "--split" | "--solve-only" => {}
             "--shift-hz" => i += 1,
             "--repeat" => i += 1,
             "--rayon" => params.par = fem::faer::Par::rayon(0),
@@ -185,11 +186,17 @@ fn factor_bench(
     if repeat == 0 {
         return;
     }
-    for (sigma, kind) in [
-        (0.0, FactorKind::Llt),
-        (1.006e4, FactorKind::Lblt),
-        (1.006e4, FactorKind::Ldlt),
-    ] {
+    let solve_only = std::env::args().any(|a| a == "--solve-only");
+    let kinds: &[(f64, FactorKind)] = if solve_only {
+        &[]
+    } else {
+        &[
+            (0.0, FactorKind::Llt),
+            (1.006e4, FactorKind::Lblt),
+            (1.006e4, FactorKind::Ldlt),
+        ]
+    };
+    for &(sigma, kind) in kinds {
         let (mut wall, mut cpu) = (Vec::new(), Vec::new());
         let mut info = String::new();
         for _ in 0..repeat {

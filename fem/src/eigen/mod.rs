@@ -45,6 +45,7 @@ pub mod nested;
 pub mod ordering;
 mod spmv;
 mod tall;
+mod trisolve;
 
 use std::time::Duration;
 

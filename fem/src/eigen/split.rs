@@ -70,7 +70,7 @@ use faer::linalg::cholesky::ldlt::factor::{LdltError, LdltRegularization};
 use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
 use faer::linalg::matmul::triangular::BlockStructure;
 use faer::perm::PermRef;
-use faer::prelude::{Reborrow, ReborrowMut};
+use faer::prelude::Reborrow;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::sparse::linalg::cholesky::{
@@ -80,6 +80,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
+use super::super::trisolve;
 use super::{FactorKind, Inertia};
 use crate::eigen::EigenError;
 
@@ -411,10 +412,19 @@ enum DenseSchur {
     },
 }
 
+/// A half's solve block and scratch, kept between solves.
+#[derive(Debug, Default)]
+struct SolveBuffers {
+    x: Vec<f64>,
+    work: Vec<f64>,
+}
+
 /// A split numeric factorisation.
 #[derive(Debug)]
 pub(super) struct SplitFactor {
     halves: [HalfNumeric; 2],
+    /// per half, reused by [`SplitSymbolic::solve_in_place`]
+    buffers: [std::sync::Mutex<SolveBuffers>; 2],
     schur: DenseSchur,
     /// the halves were factored by `LDLᵀ` (unit `L`, `D` on the diagonal)
     ldlt: bool,
@@ -816,6 +826,7 @@ impl SplitSymbolic {
         }
         Ok(SplitOutcome::Done(Box::new(SplitFactor {
             halves: [h0, h1],
+            buffers: Default::default(),
             schur,
             ldlt,
             inertia: scan.inertia,
@@ -824,67 +835,56 @@ impl SplitSymbolic {
         })))
     }
 
-    /// Forward pass of half `h` on `[b_h; 0]`: returns `[D_h⁻¹ y_h; −LS_h y_h]`.
+    /// The panels of half `h`'s factor, for [`trisolve`].
+    fn panels<'a>(&'a self, h: usize, f: &'a SplitFactor) -> trisolve::Panels<'a> {
+        let s = self.halves[h].sn();
+        trisolve::Panels {
+            begin: s.supernode_begin(),
+            end: s.supernode_end(),
+            row_ptr: s.col_ptr_for_row_idx(),
+            val_ptr: s.col_ptr_for_val(),
+            n_pattern: s.nnz_per_super(),
+            rows: s.row_idx(),
+            values: &f.halves[h].values,
+        }
+    }
+
+    /// Forward pass of half `h` on `[b_h; 0]`: leaves `[D_h⁻¹ y_h; −LS_h y_h]` in `x`
+    /// (`k` columns of `n_h + |S_h|` rows, column-major; its previous content is discarded).
     fn forward(
         &self,
         h: usize,
         f: &SplitFactor,
         rhs: MatRef<'_, f64>,
         perm_fwd: &[usize],
-    ) -> Mat<f64> {
+        x: &mut Vec<f64>,
+        work: &mut Vec<f64>,
+    ) {
         let half = &self.halves[h];
         let nh = half.pos.len();
+        let rows = nh + half.sep.len();
         let k = rhs.ncols();
-        let mut x = Mat::<f64>::zeros(nh + half.sep.len(), k);
-        for j in 0..k {
-            for (i, &p) in half.pos.iter().enumerate() {
-                x[(i, j)] = rhs[(perm_fwd[p], j)];
-            }
+        // by rows (`x[i·k + j]`); every entry is written before it is read (no zero-filled
+        // pages faulted twice)
+        x.clear();
+        x.reserve(rows * k);
+        for &p in &half.pos {
+            let src = perm_fwd[p];
+            x.extend((0..k).map(|j| rhs[(src, j)]));
         }
-        let s = half.sn();
-        let values = &f.halves[h].values;
-        let (begin, end) = (s.supernode_begin(), s.supernode_end());
-        let (cpr, cpv, nps, rows) = (
-            s.col_ptr_for_row_idx(),
-            s.col_ptr_for_val(),
-            s.nnz_per_super(),
-            s.row_idx(),
-        );
-        let max_pat = (0..s.n_supernodes()).map(|sn| nps[sn]).max().unwrap_or(0);
-        let mut tmp = Mat::<f64>::zeros(max_pat, k);
-        for sn in 0..s.n_supernodes() {
-            if begin[sn] >= nh {
-                break;
-            }
-            let nc = end[sn] - begin[sn];
-            let pat = &rows[cpr[sn]..][..nps[sn]];
-            let nr = nc + pat.len();
-            let ls = MatRef::from_column_major_slice(&values[cpv[sn]..cpv[sn] + nr * nc], nr, nc);
-            let (top, bot) = ls.split_at_row(nc);
-            let mut xt = x.as_mut().subrows_mut(begin[sn], nc);
-            if f.ldlt {
-                faer::linalg::triangular_solve::solve_unit_lower_triangular_in_place(
-                    top,
-                    xt.rb_mut(),
-                    Par::Seq,
-                );
-            } else {
-                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-                    top,
-                    xt.rb_mut(),
-                    Par::Seq,
-                );
-            }
-            let mut t = tmp.as_mut().subrows_mut(0, pat.len());
-            faer::linalg::matmul::matmul(t.rb_mut(), Accum::Replace, bot, xt.rb(), 1.0, Par::Seq);
-            for j in 0..k {
-                for (idx, &i) in pat.iter().enumerate() {
-                    x[(i, j)] -= t[(idx, j)];
-                }
-            }
-        }
+        x.resize(rows * k, 0.0);
+        let mut blk = trisolve::Block { x, k };
+        trisolve::forward(&self.panels(h, f), nh, f.ldlt, &mut blk, work);
         if f.ldlt {
-            let mut i = 0;
+            let s = half.sn();
+            let (begin, end, cpv, nps) = (
+                s.supernode_begin(),
+                s.supernode_end(),
+                s.col_ptr_for_val(),
+                s.nnz_per_super(),
+            );
+            let values = &f.halves[h].values;
+            let mut d = Vec::with_capacity(nh);
             for sn in 0..s.n_supernodes() {
                 if begin[sn] >= nh {
                     break;
@@ -892,74 +892,25 @@ impl SplitSymbolic {
                 let nc = end[sn] - begin[sn];
                 let nr = nc + nps[sn];
                 for jl in 0..nc {
-                    if i < nh {
-                        let d = values[cpv[sn] + jl * nr + jl];
-                        for j in 0..k {
-                            x[(i, j)] /= d;
-                        }
+                    if d.len() < nh {
+                        d.push(values[cpv[sn] + jl * nr + jl]);
                     }
-                    i += 1;
+                }
+            }
+            for (row, dj) in x.chunks_exact_mut(k).zip(&d) {
+                for xi in row {
+                    *xi /= dj;
                 }
             }
         }
-        x
     }
 
     /// Backward pass of half `h` on `x = [D_h⁻¹ y_h; x_S]`: leaves `[x_h; x_S]`.
-    fn backward(&self, h: usize, f: &SplitFactor, mut x: Mat<f64>) -> Mat<f64> {
+    fn backward(&self, h: usize, f: &SplitFactor, k: usize, x: &mut [f64], work: &mut Vec<f64>) {
         let half = &self.halves[h];
         let nh = half.pos.len();
-        let k = x.ncols();
-        let s = half.sn();
-        let values = &f.halves[h].values;
-        let (begin, end) = (s.supernode_begin(), s.supernode_end());
-        let (cpr, cpv, nps, rows) = (
-            s.col_ptr_for_row_idx(),
-            s.col_ptr_for_val(),
-            s.nnz_per_super(),
-            s.row_idx(),
-        );
-        let max_pat = (0..s.n_supernodes()).map(|sn| nps[sn]).max().unwrap_or(0);
-        let mut tmp = Mat::<f64>::zeros(max_pat, k);
-        for sn in (0..s.n_supernodes()).rev() {
-            if begin[sn] >= nh {
-                continue;
-            }
-            let nc = end[sn] - begin[sn];
-            let pat = &rows[cpr[sn]..][..nps[sn]];
-            let nr = nc + pat.len();
-            let ls = MatRef::from_column_major_slice(&values[cpv[sn]..cpv[sn] + nr * nc], nr, nc);
-            let (top, bot) = ls.split_at_row(nc);
-            let mut t = tmp.as_mut().subrows_mut(0, pat.len());
-            for j in 0..k {
-                for (idx, &i) in pat.iter().enumerate() {
-                    t[(idx, j)] = x[(i, j)];
-                }
-            }
-            let mut xt = x.as_mut().subrows_mut(begin[sn], nc);
-            faer::linalg::matmul::matmul(
-                xt.rb_mut(),
-                Accum::Add,
-                bot.transpose(),
-                t.rb(),
-                -1.0,
-                Par::Seq,
-            );
-            if f.ldlt {
-                faer::linalg::triangular_solve::solve_unit_upper_triangular_in_place(
-                    top.transpose(),
-                    xt.rb_mut(),
-                    Par::Seq,
-                );
-            } else {
-                faer::linalg::triangular_solve::solve_upper_triangular_in_place(
-                    top.transpose(),
-                    xt.rb_mut(),
-                    Par::Seq,
-                );
-            }
-        }
-        x
+        let mut blk = trisolve::Block { x, k };
+        trisolve::backward(&self.panels(h, f), nh, f.ldlt, &mut blk, work);
     }
 
     /// Overwrites `rhs` (`n × k`, original DOF order) with `A⁻¹ rhs` (block formulas in the
@@ -974,19 +925,26 @@ impl SplitSymbolic {
         let k = rhs.ncols();
         let ns = self.ns;
         let off = self.n - ns;
-        let (mut x0, mut x1) = {
+        // each half's block and scratch are reused across solves (a fresh n_h × k block costs
+        // its page faults, about 0.6 ms per MB on this host); a concurrent solve on the same
+        // factor finds them taken and allocates its own
+        let (mut g0, mut g1) = (f.buffers[0].try_lock().ok(), f.buffers[1].try_lock().ok());
+        let (mut own0, mut own1) = (SolveBuffers::default(), SolveBuffers::default());
+        let b0 = g0.as_deref_mut().unwrap_or(&mut own0);
+        let b1 = g1.as_deref_mut().unwrap_or(&mut own1);
+        {
             let r = rhs.rb();
             rayon::join(
-                || self.forward(0, f, r, perm_fwd),
-                || self.forward(1, f, r, perm_fwd),
-            )
-        };
+                || self.forward(0, f, r, perm_fwd, &mut b0.x, &mut b0.work),
+                || self.forward(1, f, r, perm_fwd, &mut b1.x, &mut b1.work),
+            );
+        }
         let (n0, n1) = (self.halves[0].pos.len(), self.halves[1].pos.len());
         let mut xs = Mat::<f64>::from_fn(ns, k, |i, j| rhs[(perm_fwd[off + i], j)]);
-        for (h, x, nh) in [(0, &x0, n0), (1, &x1, n1)] {
-            for j in 0..k {
-                for (kl, &si) in self.halves[h].sep.iter().enumerate() {
-                    xs[(si, j)] += x[(nh + kl, j)];
+        for (h, x, nh) in [(0, &b0.x, n0), (1, &b1.x, n1)] {
+            for (row, &si) in x[nh * k..].chunks_exact(k).zip(&self.halves[h].sep) {
+                for (j, &v) in row.iter().enumerate() {
+                    xs[(si, j)] += v;
                 }
             }
         }
@@ -1021,20 +979,26 @@ impl SplitSymbolic {
                 )
             }
         }
-        for (h, x, nh) in [(0, &mut x0, n0), (1, &mut x1, n1)] {
-            for j in 0..k {
-                for (kl, &si) in self.halves[h].sep.iter().enumerate() {
-                    x[(nh + kl, j)] = xs[(si, j)];
+        for (h, x, nh) in [(0, &mut b0.x, n0), (1, &mut b1.x, n1)] {
+            for (row, &si) in x[nh * k..].chunks_exact_mut(k).zip(&self.halves[h].sep) {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v = xs[(si, j)];
                 }
             }
         }
-        let (x0, x1) = rayon::join(|| self.backward(0, f, x0), || self.backward(1, f, x1));
-        for j in 0..k {
-            for (h, x) in [(0, &x0), (1, &x1)] {
-                for (i, &p) in self.halves[h].pos.iter().enumerate() {
-                    rhs[(perm_fwd[p], j)] = x[(i, j)];
+        rayon::join(
+            || self.backward(0, f, k, &mut b0.x, &mut b0.work),
+            || self.backward(1, f, k, &mut b1.x, &mut b1.work),
+        );
+        for (h, x) in [(0, &b0.x), (1, &b1.x)] {
+            for (row, &p) in x.chunks_exact(k).zip(&self.halves[h].pos) {
+                let dest = perm_fwd[p];
+                for (j, &v) in row.iter().enumerate() {
+                    rhs[(dest, j)] = v;
                 }
             }
+        }
+        for j in 0..k {
             for i in 0..ns {
                 rhs[(perm_fwd[off + i], j)] = xs[(i, j)];
             }

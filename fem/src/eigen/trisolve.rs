@@ -1,0 +1,774 @@
+//! Supernodal triangular solves `L y = b` and `Lᵀ x = y` for a few right-hand sides, over
+//! faer's supernodal value layout (each supernode an `nr × nc` column-major panel: the
+//! `nc × nc` lower triangle on top, the `np = nr − nc` rows of its pattern below). Used by the
+//! split factorisation's solves (`factor/split.rs`).
+//!
+//! This is the textbook column-oriented supernodal substitution (Ng & Peyton, *SIAM J. Sci.
+//! Comput.* 14 (1993) 1034): per supernode a dense triangular solve on its own rows and one
+//! dense product with the panel below, scattered into (forward) or gathered from (backward) the
+//! rows of its pattern. It is written out here rather than called through faer's dense
+//! `triangular_solve` and `matmul` per supernode because with 1–12 right-hand sides the solve
+//! is bound by reading the factor, and on a shell model most supernodes are small: each split
+//! half of the 37k cabinet has about 10,000 supernodes, 77 % of them a single node (≤ 6
+//! columns), where a faer call (and its packing of the panel, a second pass over it) costs more
+//! than the arithmetic.
+//!
+//! - The right-hand sides are stored by rows ([`Block`]), so the scatter and gather over a
+//!   pattern touch one or two cache lines per row instead of `k`.
+//! - The panel is processed in groups of [`Q`] = 4 columns; each group's small triangle is
+//!   solved in a workspace `w` (`nr × k`, in cache), then the rows below are updated (forward)
+//!   or dotted (backward) by two kernels that load each panel element once for two right-hand
+//!   sides, over row blocks of 256 rows that stay in the first-level cache for all `k`.
+//! - The kernels use AVX2 with FMA when the processor has them (runtime detection; a
+//!   portable loop otherwise, tested against them).
+//! - Above 12 right-hand sides the arithmetic dominates and panels of 16 or more columns go to
+//!   faer's packed kernels instead ([`use_dense_kernels`]).
+//!
+//! Measured on the 37k cabinet (`eigen_bench meshes/cabinet_37k.msh --fix feet --factor-only
+//! --split --solve-only --repeat 7`, two interleaved pairs against faer's kernels per
+//! supernode): 1 right-hand side 61–74 → 58 ms, 6: 113–114 → 92–97 ms, 12: 163–165 → 155–157
+//! ms, 24: 211–225 → 208–211 ms. In the whole solve (`eigen_bench ... --fix feet`, three
+//! pairs) the Lanczos solves took 1.78–2.04 s before and 1.59–1.81 s after. The bound is the
+//! memory traffic: one pass over a half's 27 M panel values in each direction is 430 MB, and
+//! this machine streams about 11.7 GB/s on one core, 19.6 GB/s on two.
+
+/// Panels of a supernodal factor: faer's `SymbolicSupernodalCholesky` arrays and the values.
+#[derive(Clone, Copy)]
+pub(super) struct Panels<'a> {
+    /// First column of each supernode.
+    pub begin: &'a [usize],
+    /// One past the last column of each supernode.
+    pub end: &'a [usize],
+    /// Start of each supernode's pattern in `rows`.
+    pub row_ptr: &'a [usize],
+    /// Start of each supernode's panel in `values`.
+    pub val_ptr: &'a [usize],
+    /// Pattern length (`np`) of each supernode.
+    pub n_pattern: &'a [usize],
+    /// Row indices of the patterns (below the supernode's own columns).
+    pub rows: &'a [usize],
+    /// The factor's values.
+    pub values: &'a [f64],
+}
+
+/// Right-hand sides stored by rows, `x[i·k + j]`: the `k` values of a row share cache lines,
+/// so the scatter into (and gather from) the rows of a pattern touches one or two lines per
+/// row instead of `k` (by columns, 6 columns of the 37k cabinet's half span 5 MB, beyond the
+/// second-level cache, and the scatter cost as much as the products).
+pub(super) struct Block<'a> {
+    /// The values, `x[i·k + j]`.
+    pub x: &'a mut [f64],
+    /// Number of right-hand sides.
+    pub k: usize,
+}
+
+/// One supernode's panel: `nc` columns of `nr` rows.
+struct Panel<'a> {
+    first: usize,
+    nc: usize,
+    nr: usize,
+    pattern: &'a [usize],
+    vals: &'a [f64],
+}
+
+impl<'a> Panels<'a> {
+    fn panel(&self, sn: usize) -> Panel<'a> {
+        let nc = self.end[sn] - self.begin[sn];
+        let np = self.n_pattern[sn];
+        let nr = nc + np;
+        Panel {
+            first: self.begin[sn],
+            nc,
+            nr,
+            pattern: &self.rows[self.row_ptr[sn]..][..np],
+            vals: &self.values[self.val_ptr[sn]..][..nr * nc],
+        }
+    }
+}
+
+impl Panel<'_> {
+    /// Column `c` of the panel from row `from` on.
+    fn col(&self, c: usize, from: usize) -> &[f64] {
+        &self.vals[c * self.nr + from..(c + 1) * self.nr]
+    }
+}
+
+/// Columns of the panel processed together by the kernels.
+const Q: usize = 4;
+
+/// `L y = b` in place over the supernodes whose first column is below `limit` (in order),
+/// `L` unit lower triangular if `unit`. `work` is scratch (grown as needed).
+///
+/// Per supernode the rows of its panel are gathered into `w = [b_top; 0]` (`nr × k`), then
+/// for each group of [`Q`] columns the small triangle is solved and the rows below updated,
+/// `w[below] −= L[below, group] · w[group]`; finally `b_top = w_top`, `b[pattern] += w_bot`.
+pub(super) fn forward(
+    p: &Panels<'_>,
+    limit: usize,
+    unit: bool,
+    b: &mut Block<'_>,
+    w: &mut Vec<f64>,
+) {
+    let k = b.k;
+    let mut coef = [0.0f64; Q * 64];
+    for sn in 0..p.begin.len() {
+        if p.begin[sn] >= limit {
+            break;
+        }
+        let pan = p.panel(sn);
+        if use_dense_kernels(&pan, k) {
+            forward_dense(&pan, unit, b, w);
+            continue;
+        }
+        let (f, nc, nr) = (pan.first, pan.nc, pan.nr);
+        w.clear();
+        w.resize(nr * k, 0.0);
+        gather_rows(&b.x[f * k..(f + nc) * k], k, w, nr, 0);
+        let mut c = 0;
+        while c < nc {
+            let q = (nc - c).min(Q);
+            for a in 0..q {
+                let col = pan.col(c + a, 0);
+                for j in 0..k {
+                    let wj = &mut w[j * nr..][..nr];
+                    let v = if unit {
+                        wj[c + a]
+                    } else {
+                        wj[c + a] / col[c + a]
+                    };
+                    wj[c + a] = v;
+                    for bb in a + 1..q {
+                        wj[c + bb] -= col[c + bb] * v;
+                    }
+                }
+            }
+            if c + q < nr {
+                for j0 in (0..k).step_by(64) {
+                    let kt = (k - j0).min(64);
+                    for a in 0..q {
+                        for jj in 0..kt {
+                            coef[a * kt + jj] = w[(j0 + jj) * nr + c + a];
+                        }
+                    }
+                    let cols: [&[f64]; Q] =
+                        std::array::from_fn(|a| pan.col(c + a.min(q - 1), c + q));
+                    kernel::update(
+                        &cols[..q],
+                        &coef[..q * kt],
+                        kt,
+                        &mut w[j0 * nr..],
+                        nr,
+                        c + q,
+                    );
+                }
+            }
+            c += q;
+        }
+        scatter_rows(w, nr, &mut b.x[f * k..(f + nc) * k], k);
+        for (i, &r) in pan.pattern.iter().enumerate() {
+            for (j, x) in b.x[r * k..(r + 1) * k].iter_mut().enumerate() {
+                *x += w[j * nr + nc + i];
+            }
+        }
+    }
+}
+
+/// `Lᵀ x = y` in place over the supernodes whose first column is below `limit` (in reverse
+/// order); rows at or above `limit` are read only.
+///
+/// Per supernode `w = [y_top; x[pattern]]`, then for each group of [`Q`] columns from the
+/// last, `w[group] −= L[below, group]ᵀ w[below]` (dot products) and the small triangle is
+/// solved; finally `x_top = w_top`.
+pub(super) fn backward(
+    p: &Panels<'_>,
+    limit: usize,
+    unit: bool,
+    b: &mut Block<'_>,
+    w: &mut Vec<f64>,
+) {
+    let k = b.k;
+    let mut d = Vec::new();
+    for sn in (0..p.begin.len()).rev() {
+        if p.begin[sn] >= limit {
+            continue;
+        }
+        let pan = p.panel(sn);
+        if use_dense_kernels(&pan, k) {
+            backward_dense(&pan, unit, b, w);
+            continue;
+        }
+        let (f, nc, nr) = (pan.first, pan.nc, pan.nr);
+        w.clear();
+        w.resize(nr * k, 0.0);
+        gather_rows(&b.x[f * k..(f + nc) * k], k, w, nr, 0);
+        for (i, &r) in pan.pattern.iter().enumerate() {
+            for (j, &x) in b.x[r * k..(r + 1) * k].iter().enumerate() {
+                w[j * nr + nc + i] = x;
+            }
+        }
+        let mut c = nc;
+        while c > 0 {
+            let q = c.min(Q);
+            let s = c - q;
+            if c < nr {
+                let cols: [&[f64]; Q] = std::array::from_fn(|a| pan.col(s + a.min(q - 1), c));
+                d.clear();
+                d.resize(q * k, 0.0);
+                kernel::dots(&cols[..q], w, nr, k, c, &mut d);
+                for j in 0..k {
+                    for a in 0..q {
+                        w[j * nr + s + a] -= d[a * k + j];
+                    }
+                }
+            }
+            for j in 0..k {
+                let wj = &mut w[j * nr..][..nr];
+                for a in (0..q).rev() {
+                    let col = pan.col(s + a, 0);
+                    let mut v = wj[s + a];
+                    for bb in a + 1..q {
+                        v -= col[s + bb] * wj[s + bb];
+                    }
+                    wj[s + a] = if unit { v } else { v / col[s + a] };
+                }
+            }
+            c = s;
+        }
+        scatter_rows(w, nr, &mut b.x[f * k..(f + nc) * k], k);
+    }
+}
+
+/// Whether a panel goes to faer's dense `triangular_solve` and `matmul` instead of the
+/// kernels below: with many right-hand sides the products are bound by arithmetic, not by
+/// reading the panel, and faer's packed GEMM is faster (on the 37k cabinet, 24 right-hand
+/// sides took 190–220 ms through faer against 230–250 ms through the kernels); small panels
+/// stay on the kernels whatever `k` (a faer call costs more than their arithmetic).
+fn use_dense_kernels(pan: &Panel<'_>, k: usize) -> bool {
+    k > DENSE_MIN_RHS && pan.nc >= 16
+}
+
+/// Right-hand sides above which large panels use faer's dense kernels.
+const DENSE_MIN_RHS: usize = 12;
+
+/// The forward step of one panel through faer: `x_top ← L_top⁻¹ x_top`, `x[pattern] −=
+/// L_bot x_top` (the rows of `x` are a row-major view).
+fn forward_dense(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>, w: &mut Vec<f64>) {
+    use faer::linalg::{matmul::matmul, triangular_solve as ts};
+    let (f, nc, nr, k) = (pan.first, pan.nc, pan.nr, b.k);
+    let np = nr - nc;
+    let l = faer::MatRef::from_column_major_slice(pan.vals, nr, nc);
+    let (top, bot) = l.split_at_row(nc);
+    let mut xt = faer::MatMut::from_row_major_slice_mut(&mut b.x[f * k..(f + nc) * k], nc, k);
+    if unit {
+        ts::solve_unit_lower_triangular_in_place(top, xt.as_mut(), faer::Par::Seq);
+    } else {
+        ts::solve_lower_triangular_in_place(top, xt.as_mut(), faer::Par::Seq);
+    }
+    if np == 0 {
+        return;
+    }
+    w.clear();
+    w.resize(np * k, 0.0);
+    let t = faer::MatMut::from_column_major_slice_mut(&mut w[..], np, k);
+    matmul(
+        t,
+        faer::Accum::Replace,
+        bot,
+        xt.as_ref(),
+        1.0,
+        faer::Par::Seq,
+    );
+    for (i, &r) in pan.pattern.iter().enumerate() {
+        for (j, x) in b.x[r * k..(r + 1) * k].iter_mut().enumerate() {
+            *x -= w[j * np + i];
+        }
+    }
+}
+
+/// The backward step of one panel through faer: `x_top −= L_botᵀ x[pattern]`, then
+/// `x_top ← L_top⁻ᵀ x_top`.
+fn backward_dense(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>, w: &mut Vec<f64>) {
+    use faer::linalg::{matmul::matmul, triangular_solve as ts};
+    let (f, nc, nr, k) = (pan.first, pan.nc, pan.nr, b.k);
+    let np = nr - nc;
+    let l = faer::MatRef::from_column_major_slice(pan.vals, nr, nc);
+    let (top, bot) = l.split_at_row(nc);
+    w.clear();
+    w.resize(np * k, 0.0);
+    for (i, &r) in pan.pattern.iter().enumerate() {
+        for (j, &x) in b.x[r * k..(r + 1) * k].iter().enumerate() {
+            w[j * np + i] = x;
+        }
+    }
+    let mut xt = faer::MatMut::from_row_major_slice_mut(&mut b.x[f * k..(f + nc) * k], nc, k);
+    if np > 0 {
+        let t = faer::MatRef::from_column_major_slice(&w[..], np, k);
+        matmul(
+            xt.as_mut(),
+            faer::Accum::Add,
+            bot.transpose(),
+            t,
+            -1.0,
+            faer::Par::Seq,
+        );
+    }
+    if unit {
+        ts::solve_unit_upper_triangular_in_place(top.transpose(), xt.as_mut(), faer::Par::Seq);
+    } else {
+        ts::solve_upper_triangular_in_place(top.transpose(), xt.as_mut(), faer::Par::Seq);
+    }
+}
+
+/// `w[j·ld + from + i] = x[i·k + j]` for the rows `i` of `x` (by rows, `k` per row).
+fn gather_rows(x: &[f64], k: usize, w: &mut [f64], ld: usize, from: usize) {
+    for (i, row) in x.chunks_exact(k).enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            w[j * ld + from + i] = v;
+        }
+    }
+}
+
+/// `x[i·k + j] = w[j·ld + i]` for the rows `i` of `x`.
+fn scatter_rows(w: &[f64], ld: usize, x: &mut [f64], k: usize) {
+    for (i, row) in x.chunks_exact_mut(k).enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = w[j * ld + i];
+        }
+    }
+}
+
+/// The two inner kernels, on AVX2 with FMA when the processor has them. Both walk the rows
+/// in blocks of [`kernel::ROWS`] and serve every right-hand side from one block, so the panel
+/// columns are read from memory once and from the first-level cache `k` times.
+mod kernel {
+    /// Rows per block: 4 columns × 256 rows × 8 bytes = 8 KB of panel stay in L1.
+    pub(super) const ROWS: usize = 256;
+
+    fn avx2() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        false
+    }
+
+    /// `w[j·ld + s + r] −= Σ_a l[a][r] · coef[a·k + j]` for `r < l[0].len()`, `j < k`.
+    pub(super) fn update(l: &[&[f64]], coef: &[f64], k: usize, w: &mut [f64], ld: usize, s: usize) {
+        let m = l[0].len();
+        assert!(l.iter().all(|x| x.len() == m) && coef.len() >= l.len() * k && l.len() <= 4);
+        assert!(k == 0 || w.len() >= (k - 1) * ld + s + m);
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            // SAFETY: the processor supports AVX2 and FMA (checked at run time); the lengths
+            // the kernel relies on are asserted above.
+            return unsafe { avx2::update(l, coef, k, w, ld, s) };
+        }
+        update_portable(l, coef, k, w, ld, s);
+    }
+
+    /// [`update`] without SIMD intrinsics.
+    pub(super) fn update_portable(
+        l: &[&[f64]],
+        coef: &[f64],
+        k: usize,
+        w: &mut [f64],
+        ld: usize,
+        s: usize,
+    ) {
+        let m = l[0].len();
+        for r0 in (0..m).step_by(ROWS) {
+            let r1 = (r0 + ROWS).min(m);
+            for j in 0..k {
+                let wj = &mut w[j * ld + s + r0..j * ld + s + r1];
+                for r in r0..r1 {
+                    let mut x = wj[r - r0];
+                    for (a, la) in l.iter().enumerate() {
+                        x -= la[r] * coef[a * k + j];
+                    }
+                    wj[r - r0] = x;
+                }
+            }
+        }
+    }
+
+    /// `d[a·k + j] += Σ_r l[a][r] · w[j·ld + s + r]` for every column `a` and `j < k`.
+    pub(super) fn dots(l: &[&[f64]], w: &[f64], ld: usize, k: usize, s: usize, d: &mut [f64]) {
+        let m = l[0].len();
+        assert!(l.iter().all(|x| x.len() == m) && d.len() >= l.len() * k && l.len() <= 4);
+        assert!(k == 0 || w.len() >= (k - 1) * ld + s + m);
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            // SAFETY: as in `update`.
+            return unsafe { avx2::dots(l, w, ld, k, s, d) };
+        }
+        dots_portable(l, w, ld, k, s, d);
+    }
+
+    /// [`dots`] without SIMD intrinsics.
+    pub(super) fn dots_portable(
+        l: &[&[f64]],
+        w: &[f64],
+        ld: usize,
+        k: usize,
+        s: usize,
+        d: &mut [f64],
+    ) {
+        let m = l[0].len();
+        for r0 in (0..m).step_by(ROWS) {
+            let r1 = (r0 + ROWS).min(m);
+            for j in 0..k {
+                let t = &w[j * ld + s + r0..j * ld + s + r1];
+                for (a, la) in l.iter().enumerate() {
+                    d[a * k + j] += la[r0..r1].iter().zip(t).map(|(x, y)| x * y).sum::<f64>();
+                }
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    mod avx2 {
+        //! Two right-hand sides per sweep over a row block: the four panel columns are loaded
+        //! once for both (one sweep per right-hand side was bound by the load ports, 5 loads
+        //! per 4 FMAs: 0.11 ns per element and right-hand side in cache).
+        use super::ROWS;
+        use std::arch::x86_64::*;
+
+        /// `x[r] −= Σ_a l_a[r] c_a` for `J` right-hand sides `x_j = w + off_j`, rows `r0..r1`.
+        ///
+        /// # Safety
+        /// AVX2 and FMA; `lp[a] + r` and `xs[j] + r` valid for `r < r1`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        unsafe fn update_rows<const J: usize>(
+            lp: &[*const f64; 4],
+            q: usize,
+            c: &[[f64; 4]; J],
+            xs: [*mut f64; J],
+            r0: usize,
+            r1: usize,
+        ) {
+            let r4 = r0 + (r1 - r0) / 4 * 4;
+            let cv: [[__m256d; 4]; J] = std::array::from_fn(|j| c[j].map(|v| _mm256_set1_pd(v)));
+            // SAFETY: the caller guarantees the ranges.
+            unsafe {
+                let mut r = r0;
+                while r < r4 {
+                    let l: [__m256d; 4] = std::array::from_fn(|a| _mm256_loadu_pd(lp[a].add(r)));
+                    for j in 0..J {
+                        let mut x = _mm256_loadu_pd(xs[j].add(r));
+                        for a in 0..4 {
+                            // c = 0 for the padding columns a ≥ q (their pointers repeat a
+                            // real column): adds −0·l, exact
+                            x = _mm256_fnmadd_pd(l[a], cv[j][a], x);
+                        }
+                        _mm256_storeu_pd(xs[j].add(r), x);
+                    }
+                    r += 4;
+                }
+                while r < r1 {
+                    for j in 0..J {
+                        let mut x = *xs[j].add(r);
+                        for a in 0..q {
+                            x = (-*lp[a].add(r)).mul_add(c[j][a], x);
+                        }
+                        *xs[j].add(r) = x;
+                    }
+                    r += 1;
+                }
+            }
+        }
+
+        /// See [`super::update`].
+        ///
+        /// # Safety
+        /// AVX2 and FMA; the lengths asserted by [`super::update`].
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn update(
+            l: &[&[f64]],
+            coef: &[f64],
+            k: usize,
+            w: &mut [f64],
+            ld: usize,
+            s: usize,
+        ) {
+            let m = l[0].len();
+            let q = l.len();
+            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+            let c = |j: usize| -> [f64; 4] {
+                std::array::from_fn(|a| if a < q { coef[a * k + j] } else { 0.0 })
+            };
+            let wp = w.as_mut_ptr();
+            for r0 in (0..m).step_by(ROWS) {
+                let r1 = (r0 + ROWS).min(m);
+                let mut j = 0;
+                // SAFETY: rows r0..r1 < m of every column; j·ld + s + r < w.len() (asserted
+                // by the caller).
+                unsafe {
+                    while j + 2 <= k {
+                        let xs = [wp.add(j * ld + s), wp.add((j + 1) * ld + s)];
+                        update_rows::<2>(&lp, q, &[c(j), c(j + 1)], xs, r0, r1);
+                        j += 2;
+                    }
+                    if j < k {
+                        update_rows::<1>(&lp, q, &[c(j)], [wp.add(j * ld + s)], r0, r1);
+                    }
+                }
+            }
+        }
+
+        /// `d[a][j] += Σ_r l_a[r] t_j[r]` for `J` right-hand sides `t_j`, rows `r0..r1`.
+        ///
+        /// # Safety
+        /// AVX2 and FMA; `lp[a] + r` and `ts[j] + r` valid for `r < r1`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        unsafe fn dots_rows<const J: usize>(
+            lp: &[*const f64; 4],
+            ts: [*const f64; J],
+            r0: usize,
+            r1: usize,
+        ) -> [[f64; 4]; J] {
+            let r4 = r0 + (r1 - r0) / 4 * 4;
+            let mut acc = [[_mm256_setzero_pd(); 4]; J];
+            let mut out = [[0.0f64; 4]; J];
+            // SAFETY: the caller guarantees the ranges.
+            unsafe {
+                let mut r = r0;
+                while r < r4 {
+                    let l: [__m256d; 4] = std::array::from_fn(|a| _mm256_loadu_pd(lp[a].add(r)));
+                    for j in 0..J {
+                        let t = _mm256_loadu_pd(ts[j].add(r));
+                        for a in 0..4 {
+                            acc[j][a] = _mm256_fmadd_pd(l[a], t, acc[j][a]);
+                        }
+                    }
+                    r += 4;
+                }
+                for j in 0..J {
+                    for a in 0..4 {
+                        let mut lanes = [0.0f64; 4];
+                        _mm256_storeu_pd(lanes.as_mut_ptr(), acc[j][a]);
+                        let mut sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+                        for rr in r4..r1 {
+                            sum = (*lp[a].add(rr)).mul_add(*ts[j].add(rr), sum);
+                        }
+                        out[j][a] = sum;
+                    }
+                }
+            }
+            out
+        }
+
+        /// See [`super::dots`].
+        ///
+        /// # Safety
+        /// AVX2 and FMA; the lengths asserted by [`super::dots`].
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn dots(
+            l: &[&[f64]],
+            w: &[f64],
+            ld: usize,
+            k: usize,
+            s: usize,
+            d: &mut [f64],
+        ) {
+            let m = l[0].len();
+            let q = l.len();
+            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+            let wp = w.as_ptr();
+            for r0 in (0..m).step_by(ROWS) {
+                let r1 = (r0 + ROWS).min(m);
+                let mut j = 0;
+                // SAFETY: as in `update`.
+                unsafe {
+                    while j + 2 <= k {
+                        let ts = [wp.add(j * ld + s), wp.add((j + 1) * ld + s)];
+                        let o = dots_rows::<2>(&lp, ts, r0, r1);
+                        for (jj, oj) in o.iter().enumerate() {
+                            for a in 0..q {
+                                d[a * k + j + jj] += oj[a];
+                            }
+                        }
+                        j += 2;
+                    }
+                    if j < k {
+                        let o = dots_rows::<1>(&lp, [wp.add(j * ld + s)], r0, r1);
+                        for a in 0..q {
+                            d[a * k + j] += o[0][a];
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dense lower triangle described by the panels.
+    fn dense(p: &Panels<'_>, n: usize) -> Vec<Vec<f64>> {
+        let mut l = vec![vec![0.0; n]; n];
+        for sn in 0..p.begin.len() {
+            let pan = p.panel(sn);
+            for c in 0..pan.nc {
+                let col = pan.col(c, 0);
+                for r in c..pan.nc {
+                    l[pan.first + r][pan.first + c] = col[r];
+                }
+                for (q, &r) in pan.pattern.iter().enumerate() {
+                    l[r][pan.first + c] = col[pan.nc + q];
+                }
+            }
+        }
+        l
+    }
+
+    /// Forward and backward passes against dense substitution, for supernodes `(begin, end,
+    /// pattern)` over `n` columns, with `k` right-hand sides and two padding rows.
+    fn check(sn: &[(usize, usize, Vec<usize>)], n: usize, ks: &[usize]) {
+        let begin: Vec<usize> = sn.iter().map(|s| s.0).collect();
+        let end: Vec<usize> = sn.iter().map(|s| s.1).collect();
+        let n_pattern: Vec<usize> = sn.iter().map(|s| s.2.len()).collect();
+        let rows: Vec<usize> = sn.iter().flat_map(|s| s.2.clone()).collect();
+        let mut row_ptr = vec![0];
+        let mut val_ptr = vec![0];
+        for s in 0..sn.len() {
+            let nc = end[s] - begin[s];
+            row_ptr.push(row_ptr[s] + n_pattern[s]);
+            val_ptr.push(val_ptr[s] + nc * (nc + n_pattern[s]));
+        }
+        // diagonally dominant enough that the substitutions stay well scaled
+        let mut values: Vec<f64> = (0..val_ptr[sn.len()])
+            .map(|i| 0.05 + ((i * 37 % 11) as f64) * 0.01)
+            .collect();
+        for s in 0..sn.len() {
+            let nc = end[s] - begin[s];
+            let nr = nc + n_pattern[s];
+            for c in 0..nc {
+                values[val_ptr[s] + c * nr + c] = 1.5 + 0.1 * c as f64;
+            }
+        }
+        let p = Panels {
+            begin: &begin,
+            end: &end,
+            row_ptr: &row_ptr,
+            val_ptr: &val_ptr[..sn.len()],
+            n_pattern: &n_pattern,
+            rows: &rows,
+            values: &values,
+        };
+        let l = dense(&p, n);
+        let last = *begin.last().expect("a supernode");
+        for unit in [false, true] {
+            let diag = |i: usize| if unit { 1.0 } else { l[i][i] };
+            for &k in ks {
+                let nrows = n + 2; // padding rows must stay untouched
+                let b0: Vec<f64> = (0..nrows * k)
+                    .map(|i| ((i * 13 % 7) as f64) - 3.0)
+                    .collect();
+                let mut y_ref = b0.clone();
+                let mut x_ref = b0.clone();
+                for j in 0..k {
+                    let mut y: Vec<f64> = (0..n).map(|i| b0[i * k + j]).collect();
+                    for i in 0..n {
+                        let s: f64 = (0..i).map(|c| l[i][c] * y[c]).sum();
+                        y[i] = (y[i] - s) / diag(i);
+                    }
+                    let mut x = y.clone();
+                    for i in (0..n).rev() {
+                        let s: f64 = (i + 1..n).map(|r| l[r][i] * x[r]).sum();
+                        x[i] = (x[i] - s) / diag(i);
+                    }
+                    for i in 0..n {
+                        y_ref[i * k + j] = y[i];
+                        x_ref[i * k + j] = x[i];
+                    }
+                }
+                let close = |a: f64, e: f64| (a - e).abs() <= 1e-11 * e.abs().max(1.0);
+                let mut x = b0.clone();
+                let mut work = Vec::new();
+                forward(&p, n, unit, &mut Block { x: &mut x, k }, &mut work);
+                for (a, e) in x.iter().zip(&y_ref) {
+                    assert!(close(*a, *e), "forward k {k}: {a} vs {e}");
+                }
+                backward(&p, n, unit, &mut Block { x: &mut x, k }, &mut work);
+                for (a, e) in x.iter().zip(&x_ref) {
+                    assert!(close(*a, *e), "backward k {k}: {a} vs {e}");
+                }
+                // a limit at the last supernode leaves its rows to the caller in the forward
+                // pass (the split halves stop at their separator)
+                let mut x = b0.clone();
+                forward(&p, last, unit, &mut Block { x: &mut x, k }, &mut work);
+                for i in 0..last * k {
+                    assert!(close(x[i], y_ref[i]), "limited forward k {k}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn simd_kernels_agree_with_the_portable_ones() {
+        for (m, q, k) in [
+            (1, 1, 1),
+            (7, 2, 3),
+            (300, 4, 6),
+            (517, 3, 5),
+            (1031, 4, 13),
+        ] {
+            let cols: Vec<Vec<f64>> = (0..q)
+                .map(|a| {
+                    (0..m)
+                        .map(|r| ((r * 7 + a * 3) % 19) as f64 * 0.1 - 0.9)
+                        .collect()
+                })
+                .collect();
+            let l: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+            let coef: Vec<f64> = (0..q * k).map(|i| (i % 5) as f64 * 0.3 - 0.6).collect();
+            let (ld, s) = (m + 3, 2);
+            let w0: Vec<f64> = (0..k * ld).map(|i| (i % 11) as f64 - 5.0).collect();
+            let (mut w1, mut w2) = (w0.clone(), w0.clone());
+            kernel::update(&l, &coef, k, &mut w1, ld, s);
+            kernel::update_portable(&l, &coef, k, &mut w2, ld, s);
+            for (a, b) in w1.iter().zip(&w2) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "update {a} vs {b}"
+                );
+            }
+            // rows outside s..s+m are untouched
+            for j in 0..k {
+                assert_eq!(w1[j * ld..j * ld + s], w0[j * ld..j * ld + s]);
+            }
+            let (mut d1, mut d2) = (vec![0.5; q * k], vec![0.5; q * k]);
+            kernel::dots(&l, &w0, ld, k, s, &mut d1);
+            kernel::dots_portable(&l, &w0, ld, k, s, &mut d2);
+            for (a, b) in d1.iter().zip(&d2) {
+                assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "dots {a} vs {b}");
+            }
+            assert!(d2.iter().any(|&x| x != 0.5), "the dots did something");
+        }
+    }
+
+    #[test]
+    fn small_supernodes_match_dense_substitution() {
+        // {0,1} → rows {4, 6}; {2,3} → rows {4, 5}; {4,5,6} the root
+        let sn = [(0, 2, vec![4, 6]), (2, 4, vec![4, 5]), (4, 7, vec![])];
+        check(&sn, 7, &[1, 3, 6]);
+    }
+
+    #[test]
+    fn wide_supernodes_and_many_right_hand_sides_match_dense_substitution() {
+        // panels of 6, 17 and 23 columns (odd widths: kernel remainders in rows and columns;
+        // more than 12 right-hand sides: faer's dense path for the wide ones)
+        let sn = [
+            (0, 6, vec![6, 9, 23, 41, 45]),
+            (6, 23, (23..30).chain([40, 44, 45]).collect()),
+            (23, 46, vec![]),
+        ];
+        check(&sn, 46, &[1, 2, 5, 6, 12, 13, 20]);
+    }
+}
