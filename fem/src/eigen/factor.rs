@@ -390,6 +390,15 @@ impl ShiftedSymbolic {
         })
     }
 
+    /// Frees the value buffers that dropped factorisations left for the next one (the split
+    /// halves' factors, 424 MB on the 37k cabinet; reusing them saves their first-touch page
+    /// faults). Call it when no further factorisation follows.
+    pub fn release_buffers(&self) {
+        if let Some(sp) = &self.split {
+            sp.release();
+        }
+    }
+
     /// Dimension `n`.
     pub fn n(&self) -> usize {
         self.n
@@ -665,6 +674,16 @@ pub struct ShiftedFactor<'a> {
     min_pivot_dof: usize,
     time: Duration,
     split: Option<split::SplitFactor>,
+}
+
+impl Drop for ShiftedFactor<'_> {
+    /// The split halves' value buffers go back to the symbolic analysis for the next
+    /// factorisation (see [`ShiftedSymbolic::release_buffers`]).
+    fn drop(&mut self) {
+        if let (Some(sp), Some(sf)) = (&self.sym.split, &mut self.split) {
+            sp.recycle(sf);
+        }
+    }
 }
 
 impl<'a> ShiftedFactor<'a> {

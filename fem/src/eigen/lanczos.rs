@@ -551,9 +551,13 @@ where
             }
             Ok((mut sol, r)) => {
                 sol.info.sturm_retries = retries;
+                sym.release_buffers();
                 return Ok((sol, r));
             }
-            Err(e) => return Err(e),
+            Err(e) => {
+                sym.release_buffers();
+                return Err(e);
+            }
         }
     }
 }

@@ -77,7 +77,7 @@ use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
-use faer::sparse::{Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::super::trisolve;
@@ -100,16 +100,20 @@ struct HalfSymbolic {
     /// `B_h = A[h∪S_h, h∪S_h]`, its local column `n_h + k` is separator node `sep[k]`.
     sep: Vec<usize>,
     pattern: SymbolicSparseColMat<usize>,
-    argsort: Argsort<usize>,
-    /// For each pair of `pattern`'s construction, the index into the values of `A`'s lower
-    /// triangle (the union pattern of [`super::ShiftedSymbolic`]).
-    src: Vec<usize>,
+    /// For each stored entry of `pattern`, the index into the values of `A`'s lower triangle
+    /// (the union pattern of [`super::ShiftedSymbolic`]): `B_h`'s values are a gather, with
+    /// no sort and no copy of the pattern per factorisation.
+    gather: Vec<usize>,
     symbolic: SymbolicCholesky<usize>,
     flops: f64,
-    /// Index into the refill values of one contribution to the first separator diagonal entry
-    /// `B_h[n_h, n_h]`, when the separator is exactly the last supernode of `B_h` (see
-    /// [`SplitSymbolic::factor_half`]: `G_h` is then read off faer's assembly, unfactored).
+    /// Position in `pattern` of the first separator diagonal entry `B_h[n_h, n_h]`, when the
+    /// separator is exactly the last supernode of `B_h` (see [`SplitSymbolic::factor_half`]:
+    /// `G_h` is then read off faer's assembly, unfactored).
     stop_at: Option<usize>,
+    /// The value buffer of the last factorisation, returned by [`SplitSymbolic::recycle`]:
+    /// a fresh one costs its first-touch page faults (about 0.6 ms per MB on this host,
+    /// 0.13 s for a half of the 37k cabinet).
+    spare: std::sync::Mutex<Vec<f64>>,
 }
 
 /// Symbolic split of `A` at its top separator.
@@ -321,6 +325,25 @@ impl SplitSymbolic {
         }))
     }
 
+    /// Keeps the value buffers of a factorisation that is dropped for the next one.
+    pub(super) fn recycle(&self, f: &mut SplitFactor) {
+        for (half, num) in self.halves.iter().zip(&mut f.halves) {
+            let v = std::mem::take(&mut num.values);
+            if let Ok(mut spare) = half.spare.lock() {
+                *spare = v;
+            }
+        }
+    }
+
+    /// Frees the buffers kept by [`Self::recycle`].
+    pub(super) fn release(&self) {
+        for half in &self.halves {
+            if let Ok(mut spare) = half.spare.lock() {
+                *spare = Vec::new();
+            }
+        }
+    }
+
     /// `[n₀, n₁, s]`: the halves' own sizes and the separator size.
     pub(super) fn sizes(&self) -> [usize; 3] {
         [self.halves[0].pos.len(), self.halves[1].pos.len(), self.ns]
@@ -342,8 +365,42 @@ impl HalfSymbolic {
     ) -> Result<Self, EigenError> {
         let ns = sep.len();
         let m = pos.len() + ns;
-        let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m, m, &pairs)
-            .map_err(|e| EigenError::Factorization(format!("pattern of a split half: {e:?}")))?;
+        // the pattern by a counting sort over the columns, each column's rows then sorted
+        // with their sources: `gather[p]` is the index into `A`'s values of stored entry `p`
+        let nnz = pairs.len();
+        let mut col_ptr = vec![0usize; m + 1];
+        for p in &pairs {
+            col_ptr[p.col + 1] += 1;
+        }
+        for c in 0..m {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let mut entries = vec![(0usize, 0usize); nnz];
+        let mut next = col_ptr.clone();
+        for (p, &e) in pairs.iter().zip(&src) {
+            entries[next[p.col]] = (p.row, e);
+            next[p.col] += 1;
+        }
+        drop(next);
+        for c in 0..m {
+            let col = &mut entries[col_ptr[c]..col_ptr[c + 1]];
+            col.sort_unstable_by_key(|&(r, _)| r);
+            // the pairs are an injective image of the union pattern's entries
+            if col.windows(2).any(|w| w[0].0 == w[1].0) {
+                return Err(EigenError::Factorization(
+                    "pattern of a split half: duplicate entry".into(),
+                ));
+            }
+        }
+        let (row_idx, gather): (Vec<usize>, Vec<usize>) = entries.into_iter().unzip();
+        let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
+        let position = |row: usize, col: usize| -> Option<usize> {
+            let range = pattern.col_range(col);
+            pattern.row_idx()[range.clone()]
+                .binary_search(&row)
+                .ok()
+                .map(|i| range.start + i)
+        };
         let fwd: Vec<usize> = (0..m).collect();
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
@@ -364,7 +421,7 @@ impl HalfSymbolic {
             ns > 0 && k > 0 && s.supernode_begin()[k - 1] == nh && s.supernode_end()[k - 1] == m
         });
         let stop_at = if last_is_separator {
-            pairs.iter().position(|p| p.row == nh && p.col == nh)
+            position(nh, nh)
         } else {
             None
         };
@@ -372,11 +429,11 @@ impl HalfSymbolic {
             pos,
             sep,
             pattern,
-            argsort,
-            src,
+            gather,
             symbolic,
             flops,
             stop_at,
+            spare: Default::default(),
         })
     }
 
@@ -497,16 +554,11 @@ impl SplitSymbolic {
         let half = &self.halves[h];
         let nh = half.pos.len();
         let ns = half.sep.len();
-        let mut vals: Vec<f64> = half.src.iter().map(|&e| a_val[e]).collect();
+        let mut vals: Vec<f64> = half.gather.iter().map(|&e| a_val[e]).collect();
         if let Some(k) = half.stop_at {
             vals[k] = f64::NAN;
         }
-        let b = SparseColMat::new_from_argsort(half.pattern.clone(), &half.argsort, &vals)
-            .map_err(|e| {
-                HalfFail::Other(EigenError::Factorization(format!(
-                    "refill of a half: {e:?}"
-                )))
-            })?;
+        let b = SparseColMatRef::new(half.pattern.as_ref(), &vals);
         let sym = &half.symbolic;
         let par = Par::Seq;
         let req = if ldlt {
@@ -520,7 +572,11 @@ impl SplitSymbolic {
             ))
         })?;
         let stack = MemStack::new(&mut mem);
-        let mut values = vec![0.0f64; sym.len_val()];
+        // faer zero-fills the values itself; a recycled buffer has its pages mapped already
+        let mut values = std::mem::take(&mut *half.spare.lock().unwrap_or_else(|e| e.into_inner()));
+        if values.len() != sym.len_val() {
+            values = vec![0.0f64; sym.len_val()];
+        }
         if ldlt {
             let r = sym.factorize_numeric_ldlt::<f64>(
                 &mut values,
@@ -556,7 +612,7 @@ impl SplitSymbolic {
                 (Ok(_), None) => {}
             }
         }
-        drop(b);
+        drop(vals);
         // pivots of A_hh, L⁽ʰ⁾ extracted and replaced by the identity
         let s = half.sn();
         let (begin, end) = (s.supernode_begin(), s.supernode_end());
