@@ -264,7 +264,12 @@ impl Assembler {
         self.dofs.n_free()
     }
 
-    /// Number of stored entries (lower triangle).
+    /// The lower-triangle pattern shared by K and M (every [`Operator`] and mass kind).
+    pub fn pattern(&self) -> faer::sparse::SymbolicSparseColMatRef<'_, usize> {
+        self.symbolic.as_ref()
+    }
+
+    /// Stored entries of the pattern (lower triangle).
     pub fn nnz(&self) -> usize {
         self.symbolic.row_idx().len()
     }

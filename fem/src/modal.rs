@@ -4,6 +4,7 @@
 //! residuals and effective masses, as ANSYS prints them after a Block Lanczos run.
 
 use std::f64::consts::TAU;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use faer::Mat;
@@ -12,7 +13,8 @@ use faer::sparse::SparseColMat;
 use crate::assembly::{Assembler, singular_error};
 use crate::constraint::{Fix, fixed_dofs};
 use crate::eigen::{
-    EigenError, EigenParams, EigenSolution, participation, rigid_body_influence, solve_sparse,
+    EigenError, EigenParams, EigenSolution, Ordering, ShiftedSymbolic, participation,
+    rigid_body_influence, solve_sparse, solve_sparse_with_symbolic,
 };
 use crate::element::MassKind;
 use crate::error::FemError;
@@ -73,6 +75,9 @@ pub struct ModalTiming {
     pub assembly_s: f64,
     /// Symbolic analysis (ordering) of K − σM.
     pub symbolic_s: f64,
+    /// Wall time of the assembly and the symbolic analysis, which run concurrently when the
+    /// system came from [`assemble_system_analysed`] (otherwise the assembly alone).
+    pub assembly_wall_s: f64,
     /// Numeric factorisations.
     pub factorization_s: f64,
     /// Lanczos iterations (solves, orthogonalisation, Ritz).
@@ -116,6 +121,11 @@ pub struct System {
     pub pattern_time: Duration,
     /// Time to assemble K and M.
     pub assembly_time: Duration,
+    /// The symbolic analysis of `K − σM`, when [`assemble_system_analysed`] computed it
+    /// alongside the assembly.
+    pub analysis: Option<Arc<ShiftedSymbolic>>,
+    /// Wall time of the assembly and, when present, the analysis that ran beside it.
+    pub assembly_wall: Duration,
 }
 
 /// Assemble K and M of `model` with the supports `fixes`.
@@ -133,12 +143,59 @@ pub fn assemble_system(
     let pattern_time = t0.elapsed();
     let t1 = Instant::now();
     let (k, m) = assembler.assemble_pair(model, mass);
+    let assembly_time = t1.elapsed();
     Ok(System {
         assembler,
         k,
         m,
         pattern_time,
-        assembly_time: t1.elapsed(),
+        assembly_time,
+        analysis: None,
+        assembly_wall: assembly_time,
+    })
+}
+
+/// As [`assemble_system`], with the symbolic analysis of `K − σM` (fill-reducing `ordering`,
+/// symbolic factorisation, the split) computed concurrently with the assembly: the analysis
+/// reads only the pattern, and it is mostly sequential while the assembly keeps both cores
+/// busy. Models too small for the sparse solver get no analysis.
+///
+/// # Errors
+/// As [`assemble_system`], and the analysis' [`FemError::Eigen`].
+pub fn assemble_system_analysed(
+    model: &ShellModel,
+    fixes: &[Fix],
+    mass: MassKind,
+    ordering: &Ordering,
+) -> Result<System, FemError> {
+    let t0 = Instant::now();
+    let fixed = fixed_dofs(&model.mesh, fixes)?;
+    let assembler = Assembler::new(model, &fixed)?;
+    let pattern_time = t0.elapsed();
+    let t1 = Instant::now();
+    let analyse = assembler.n() >= crate::eigen::DENSE_FALLBACK_DOFS;
+    let ((k, m, assembly_time), analysis) = rayon::join(
+        || {
+            let t = Instant::now();
+            let (k, m) = assembler.assemble_pair(model, mass);
+            (k, m, t.elapsed())
+        },
+        || {
+            analyse.then(|| {
+                let p = assembler.pattern();
+                ShiftedSymbolic::from_patterns(p, p, ordering)
+            })
+        },
+    );
+    let analysis = analysis.transpose()?.map(Arc::new);
+    Ok(System {
+        assembler,
+        k,
+        m,
+        pattern_time,
+        assembly_time,
+        analysis,
+        assembly_wall: t1.elapsed(),
     })
 }
 
@@ -148,7 +205,7 @@ pub fn assemble_system(
 /// [`FemError::Singular`] naming the node and DOF of a mechanism, and the errors of the
 /// eigen-solver ([`FemError::Eigen`]: no convergence, missed modes).
 pub fn modal(model: &ShellModel, opts: &ModalOptions) -> Result<ModalResult, FemError> {
-    let sys = assemble_system(model, &opts.fixes, opts.mass)?;
+    let sys = assemble_system_analysed(model, &opts.fixes, opts.mass, &opts.eigen.ordering)?;
     modal_with_system(model, &sys, opts)
 }
 
@@ -180,7 +237,11 @@ pub fn modal_with_system(
         });
         params.require_definite = true;
     }
-    let sol: EigenSolution = match solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params) {
+    let solved = match &sys.analysis {
+        Some(sym) => solve_sparse_with_symbolic(sym, sys.k.as_ref(), sys.m.as_ref(), &params),
+        None => solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params),
+    };
+    let sol: EigenSolution = match solved {
         Ok(s) => s,
         Err(
             EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. },
@@ -235,7 +296,8 @@ pub fn modal_with_system(
         symbolic_s: info.symbolic_time.as_secs_f64(),
         factorization_s: info.factorization_time.as_secs_f64(),
         lanczos_s: info.iteration_time.as_secs_f64(),
-        total_s: (sys.pattern_time + sys.assembly_time + t0.elapsed()).as_secs_f64(),
+        assembly_wall_s: sys.assembly_wall.as_secs_f64(),
+        total_s: (sys.pattern_time + sys.assembly_wall + t0.elapsed()).as_secs_f64(),
     };
     Ok(ModalResult {
         modes,

@@ -11,7 +11,7 @@ use coupling::units::{Kind, parse};
 use fem::constraint::Fix;
 use fem::element::{MassKind, Material, PointMass, ShellSection};
 use fem::io::msh::read_msh;
-use fem::modal::{ModalOptions, ModalResult, System, assemble_system, modal_with_system};
+use fem::modal::{ModalOptions, ModalResult, System, assemble_system_analysed, modal_with_system};
 use fem::model::{ShellModel, ShellModelBuilder, WARPING_LIMIT};
 
 use super::sidecar;
@@ -225,7 +225,8 @@ pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
         fixes: s.fixes.clone(),
         ..Default::default()
     };
-    let sys = assemble_system(&s.model, &opts.fixes, opts.mass)?;
+    // the ordering and symbolic analysis run beside the assembly (they read only the pattern)
+    let sys = assemble_system_analysed(&s.model, &opts.fixes, opts.mass, &opts.eigen.ordering)?;
     if let Some(dir) = &a.mtx {
         export_mtx(&s.model, &sys, dir)?;
     }
@@ -327,11 +328,12 @@ fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
         let t = &r.timing;
         writeln!(
             o,
-            "time: read+build {:.3} s, pattern {:.3} s, assembly {:.3} s, ordering {:.3} s, factorisation {:.3} s, Lanczos {:.3} s, total {:.3} s",
+            "time: read+build {:.3} s, pattern {:.3} s, assembly {:.3} s and ordering {:.3} s concurrently ({:.3} s wall), factorisation {:.3} s, Lanczos {:.3} s, total {:.3} s",
             read_s,
             t.pattern_s,
             t.assembly_s,
             t.symbolic_s,
+            t.assembly_wall_s,
             t.factorization_s,
             t.lanczos_s,
             read_s + t.total_s
@@ -386,6 +388,7 @@ fn json(s: &Setup, r: &ModalResult, read_s: f64) -> String {
             "pattern": r.timing.pattern_s,
             "assembly": r.timing.assembly_s,
             "ordering": r.timing.symbolic_s,
+            "assembly_and_ordering_wall": r.timing.assembly_wall_s,
             "factorization": r.timing.factorization_s,
             "lanczos": r.timing.lanczos_s,
             "total": read_s + r.timing.total_s,

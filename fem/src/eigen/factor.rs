@@ -142,9 +142,11 @@ pub struct ShiftedSymbolic {
     split: Option<split::SplitSymbolic>,
 }
 
-fn check_lower(a: SparseColMatRef<'_, usize, f64>, name: &'static str) -> Result<(), EigenError> {
-    let s = a.symbolic();
-    for j in 0..a.ncols() {
+fn check_lower(
+    s: SymbolicSparseColMatRef<'_, usize>,
+    name: &'static str,
+) -> Result<(), EigenError> {
+    for j in 0..s.ncols() {
         for &i in &s.row_idx()[s.col_range(j)] {
             if i < j {
                 return Err(EigenError::NotLowerTriangular {
@@ -158,9 +160,8 @@ fn check_lower(a: SparseColMatRef<'_, usize, f64>, name: &'static str) -> Result
     Ok(())
 }
 
-fn lower_pairs(a: SparseColMatRef<'_, usize, f64>, out: &mut Vec<Pair<usize, usize>>) {
-    let s = a.symbolic();
-    for j in 0..a.ncols() {
+fn lower_pairs(s: SymbolicSparseColMatRef<'_, usize>, out: &mut Vec<Pair<usize, usize>>) {
+    for j in 0..s.ncols() {
         for &i in &s.row_idx()[s.col_range(j)] {
             out.push(Pair::new(i, j));
         }
@@ -180,6 +181,14 @@ fn lower_values(a: SparseColMatRef<'_, usize, f64>, scale: f64, out: &mut Vec<f6
 pub(crate) fn check_pencil(
     k: SparseColMatRef<'_, usize, f64>,
     m: SparseColMatRef<'_, usize, f64>,
+) -> Result<usize, EigenError> {
+    check_patterns(k.symbolic(), m.symbolic())
+}
+
+/// [`check_pencil`] on the patterns.
+fn check_patterns(
+    k: SymbolicSparseColMatRef<'_, usize>,
+    m: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<usize, EigenError> {
     let n = k.nrows();
     if k.ncols() != n || m.nrows() != n || m.ncols() != n {
@@ -238,8 +247,36 @@ impl ShiftedSymbolic {
         ordering: &Ordering,
         split_min_dofs: Option<usize>,
     ) -> Result<Self, EigenError> {
+        Self::from_patterns_with_split(k.symbolic(), m.symbolic(), ordering, split_min_dofs)
+    }
+
+    /// As [`Self::new`] from the patterns of `K` and `M` alone (the analysis reads no
+    /// values), so it can run while the values are being assembled.
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn from_patterns(
+        k: SymbolicSparseColMatRef<'_, usize>,
+        m: SymbolicSparseColMatRef<'_, usize>,
+        ordering: &Ordering,
+    ) -> Result<Self, EigenError> {
+        let split = matches!(ordering, Ordering::NestedDissection | Ordering::Metis)
+            .then_some(Self::SPLIT_MIN_DOFS);
+        Self::from_patterns_with_split(k, m, ordering, split)
+    }
+
+    /// As [`Self::new_with_split`] from the patterns of `K` and `M`.
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn from_patterns_with_split(
+        k: SymbolicSparseColMatRef<'_, usize>,
+        m: SymbolicSparseColMatRef<'_, usize>,
+        ordering: &Ordering,
+        split_min_dofs: Option<usize>,
+    ) -> Result<Self, EigenError> {
         let t0 = Instant::now();
-        let n = check_pencil(k, m)?;
+        let n = check_patterns(k, m)?;
         let nnz_k = k.compute_nnz();
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
@@ -285,10 +322,10 @@ impl ShiftedSymbolic {
         // pattern merged column by column, the ordering on it and faer's symbolic Cholesky.
         // When K and M have one pattern (sorted, duplicate-free: then it is the union), no
         // argsort is needed; the structural comparison is checked against the union below.
-        let shared = k.symbolic().col_ptr() == m.symbolic().col_ptr()
-            && k.symbolic().row_idx() == m.symbolic().row_idx()
-            && k.symbolic().col_nnz().is_none()
-            && m.symbolic().col_nnz().is_none();
+        let shared = k.col_ptr() == m.col_ptr()
+            && k.row_idx() == m.row_idx()
+            && k.col_nnz().is_none()
+            && m.col_nnz().is_none();
         let with_argsort = || {
             let mut pairs = Vec::with_capacity(nnz_k + m.compute_nnz());
             lower_pairs(k, &mut pairs);
@@ -305,7 +342,7 @@ impl ShiftedSymbolic {
                 }
             },
             || {
-                let union = super::ordering::union_pattern(k.symbolic(), m.symbolic());
+                let union = super::ordering::union_pattern(k, m);
                 // faer 0.24's supernodal path mishandles `SymmetricOrdering::Identity` with a
                 // lower triangle (index panic in the numeric phase), so the identity goes in as
                 // a custom order.
@@ -331,7 +368,7 @@ impl ShiftedSymbolic {
         let (pattern, argsort) = match built {
             Some(b) => b,
             None => {
-                let ks = k.symbolic();
+                let ks = k;
                 if union.col_ptr() == ks.col_ptr() && union.row_idx() == ks.row_idx() {
                     (union.clone(), None)
                 } else {

@@ -68,7 +68,7 @@ use super::tall;
 use super::{EigenError, EigenInfo, EigenParams, EigenSolution, spectral_scale, to_hz};
 
 /// Models with fewer DOFs than this go to the dense solver.
-const DENSE_FALLBACK_DOFS: usize = 48;
+pub const DENSE_FALLBACK_DOFS: usize = 48;
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a tiny seeded generator for the start block.
 struct SplitMix(u64);

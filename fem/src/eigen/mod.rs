@@ -55,8 +55,8 @@ use faer::{Mat, MatRef, Par};
 pub use dense::solve_dense;
 pub use factor::{FactorKind, Inertia, Ordering, ShiftedFactor, ShiftedSymbolic};
 pub use lanczos::{
-    STURM_RETRIES, solve_sparse, solve_sparse_with_factor, solve_sparse_with_factor_and,
-    solve_sparse_with_symbolic, sturm_check,
+    DENSE_FALLBACK_DOFS, STURM_RETRIES, solve_sparse, solve_sparse_with_factor,
+    solve_sparse_with_factor_and, solve_sparse_with_symbolic, sturm_check,
 };
 pub use spmv::{sym_lower_matmat, sym_lower_mul};
 
