@@ -389,7 +389,7 @@ fn chol_qr2(u: &mut Mat<f64>, wu: &mut Mat<f64>, ref_norm: &[f64]) -> Option<Mat
         if pass == 0 {
             for c in 0..b {
                 let keep = l[(c, c)] * l[(c, c)] / g[(c, c)];
-                let enorm = u.col(c).norm_l2();
+                let enorm = tall::col_norms(u.as_ref().subcols(c, 1))[0];
                 let full_rank = keep >= 1e-8 && enorm > 1e-10 * ref_norm[c].max(f64::MIN_POSITIVE);
                 if !full_rank {
                     return None;
@@ -640,7 +640,7 @@ where
         let mut u = Mat::<f64>::zeros(n, b);
         ctx.mul_m(r0.as_ref(), u.as_mut());
         ctx.solve(u.as_mut());
-        let ref_norm: Vec<f64> = (0..b).map(|c| u.col(c).norm_l2()).collect();
+        let ref_norm = tall::col_norms(u.as_ref());
         let mut wu = Mat::<f64>::zeros(n, b);
         ctx.mul_m(u.as_ref(), wu.as_mut());
         let empty = Mat::<f64>::zeros(n, 0);
@@ -675,7 +675,7 @@ where
             ctx.solve(u.as_mut());
             info.iterations += 1;
             let t_o = Instant::now();
-            let ref_norm: Vec<f64> = (0..b).map(|c| u.col(c).norm_l2()).collect();
+            let ref_norm = tall::col_norms(u.as_ref());
             let h = project_out_local_first(
                 v.subcols(0, j + b),
                 w.subcols(0, j + b),
@@ -1025,11 +1025,11 @@ fn residuals_from(
         .map(|i| {
             let r = kp.col(i) - mp.col(i) * faer::Scale(lambda[i]);
             let den = if i < n_rigid {
-                scale * mp.col(i).norm_l2()
+                scale * tall::col_norm(mp.col(i))
             } else {
-                kp.col(i).norm_l2()
+                tall::col_norm(kp.col(i))
             };
-            r.norm_l2() / den.max(f64::MIN_POSITIVE)
+            tall::col_norm(r.as_ref()) / den.max(f64::MIN_POSITIVE)
         })
         .collect()
 }

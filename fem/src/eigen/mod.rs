@@ -478,11 +478,11 @@ pub(crate) fn residual_floors(
         .map(|i| {
             let bound = kap.col(i) + map.col(i) * faer::Scale(lambda[i].abs());
             let den = if i < n_rigid {
-                scale * mp.col(i).norm_l2()
+                scale * tall::col_norm(mp.col(i))
             } else {
-                kp.col(i).norm_l2()
+                tall::col_norm(kp.col(i))
             };
-            gamma * bound.norm_l2() / den.max(f64::MIN_POSITIVE)
+            gamma * tall::col_norm(bound.as_ref()) / den.max(f64::MIN_POSITIVE)
         })
         .collect()
 }
@@ -503,11 +503,11 @@ pub(crate) fn residuals(
         .map(|i| {
             let r = kp.col(i) - mp.col(i) * faer::Scale(lambda[i]);
             let den = if i < n_rigid {
-                scale * mp.col(i).norm_l2()
+                scale * tall::col_norm(mp.col(i))
             } else {
-                kp.col(i).norm_l2()
+                tall::col_norm(kp.col(i))
             };
-            r.norm_l2() / den.max(f64::MIN_POSITIVE)
+            tall::col_norm(r.as_ref()) / den.max(f64::MIN_POSITIVE)
         })
         .collect()
 }

@@ -5,7 +5,13 @@
 //! passes over the basis. faer's own parallel `matmul` synchronises its threads inside each
 //! product, which on a 2-core machine costs more than it saves (see the performance notes in
 //! `lanczos.rs`); here the rows are cut into fixed chunks of [`ROWS`] and the chunks are run by
-//! `rayon::join`, each chunk a sequential faer product.
+//! `rayon::join`, each chunk a sequential faer product. Products with a narrow right-hand
+//! block (up to 16 columns: `Wᵀx` and `x − Vc` of a Lanczos block) use the panel kernels of
+//! the supernodal solves instead ([`super::trisolve`]), which read each basis element once for
+//! two columns and do not pack the basis (37k cabinet, 60 basis columns, 6-column block:
+//! 18–21 → 12–13 ms per projection in isolation). Column norms are plain sums of squares on
+//! eight lanes ([`norm2`]): faer's overflow-safe `norm_l2` cost 13 ms per block of six
+//! 222k-row columns, which took the Lanczos orthogonalisation from 1.01–1.16 s to 0.64–0.77 s.
 //!
 //! **Deterministic**: the chunks depend only on `n` (not on the number of threads) and the
 //! partial sums of `Wᵀx` are added in a fixed tree order, so the results are bit-for-bit the
@@ -24,8 +30,24 @@ fn split(n: usize) -> usize {
 }
 
 /// `aᵀ b` (`p × q`) for tall `a` (`n × p`) and `b` (`n × q`).
+///
+/// With up to [`KERNEL_MAX_COLS`] columns in `b` and contiguous columns the sums run through
+/// the panel kernels (as in [`project`]).
 pub(crate) fn at_b(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     debug_assert_eq!(a.nrows(), b.nrows());
+    let (p, q) = (a.ncols(), b.ncols());
+    if q <= KERNEL_MAX_COLS
+        && p > 0
+        && let (Some(ac), Some(bc)) = (columns(a), columns(b))
+    {
+        let d = at_b_cols(&ac, &bc, 0, a.nrows());
+        return Mat::<f64>::from_fn(p, q, |i, j| d[i * q + j]);
+    }
+    at_b_faer(a, b)
+}
+
+/// [`at_b`] through faer's `matmul` over row chunks in parallel.
+fn at_b_faer(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let n = a.nrows();
     if n <= ROWS {
         let mut c = Mat::<f64>::zeros(a.ncols(), b.ncols());
@@ -34,8 +56,8 @@ pub(crate) fn at_b(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     }
     let mid = split(n);
     let (mut top, bottom) = rayon::join(
-        || at_b(a.subrows(0, mid), b.subrows(0, mid)),
-        || at_b(a.subrows(mid, n - mid), b.subrows(mid, n - mid)),
+        || at_b_faer(a.subrows(0, mid), b.subrows(0, mid)),
+        || at_b_faer(a.subrows(mid, n - mid), b.subrows(mid, n - mid)),
     );
     top += &bottom;
     top
@@ -121,10 +143,145 @@ pub(crate) fn rotate_prefix_in_place(x: MatMut<'_, f64>, y: MatRef<'_, f64>) {
 }
 
 /// `x −= V (Wᵀ x)` for tall `v`, `w` (`n × p`) and `x` (`n × q`); returns `Wᵀ x` (`p × q`).
+///
+/// With up to [`KERNEL_MAX_COLS`] columns in `x` (a Lanczos block) and contiguous columns,
+/// both products go through the panel kernels of the triangular solves
+/// ([`super::trisolve`]): each basis element is loaded once for two columns of `x`, over row
+/// blocks whose part of `x` stays in cache; faer's `matmul` packs the basis first (a second
+/// pass over it). Otherwise faer's products over row chunks ([`at_b`], [`add_a_c`]).
 pub(crate) fn project(v: MatRef<'_, f64>, w: MatRef<'_, f64>, mut x: MatMut<'_, f64>) -> Mat<f64> {
+    let q = x.ncols();
+    if q <= KERNEL_MAX_COLS
+        && v.ncols() > 0
+        && let (Some(vc), Some(wc)) = (columns(v), columns(w))
+        && let Some(xc) = columns(x.rb())
+    {
+        let p = v.ncols();
+        let d = at_b_cols(&wc, &xc, 0, x.nrows());
+        drop(xc);
+        let c = Mat::<f64>::from_fn(p, q, |a, j| d[a * q + j]);
+        let mut xm = columns_mut(x.rb_mut()).expect("contiguous columns");
+        sub_a_c_cols(&vc, &d, q, &mut xm, 0);
+        return c;
+    }
     let c = at_b(w, x.rb());
     add_a_c(x.rb_mut(), v, c.as_ref(), -1.0);
     c
+}
+
+/// Euclidean norm of a contiguous vector: `√Σx²` on eight independent lanes (vectorised;
+/// faer's `norm_l2`, which scales against overflow, took 2 ms per 222k-row column on this
+/// host: 13 ms of every Lanczos step went into the six reference norms of a block). Falls
+/// back to the scaled norm when the plain sum of squares overflows or nears underflow.
+pub(crate) fn norm2(x: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (chunks, rest) = x.as_chunks::<8>();
+    for c in chunks {
+        for e in 0..8 {
+            acc[e] += c[e] * c[e];
+        }
+    }
+    let mut s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    for v in rest {
+        s += v * v;
+    }
+    if s.is_finite() && s > 1e-280 || s == 0.0 && x.iter().all(|&v| v == 0.0) {
+        s.sqrt()
+    } else {
+        faer::ColRef::from_slice(x).norm_l2()
+    }
+}
+
+/// Norm of a column ([`norm2`] when it is contiguous, faer's scaled norm otherwise).
+pub(crate) fn col_norm(c: faer::ColRef<'_, f64>) -> f64 {
+    match c.try_as_col_major() {
+        Some(col) => norm2(col.as_slice()),
+        None => c.norm_l2(),
+    }
+}
+
+/// Norms of the columns of `a` ([`norm2`]; faer's scaled norm for a non-contiguous column).
+pub(crate) fn col_norms(a: MatRef<'_, f64>) -> Vec<f64> {
+    (0..a.ncols()).map(|c| col_norm(a.col(c))).collect()
+}
+
+/// Widest `x` handled by the kernel path of [`project`].
+const KERNEL_MAX_COLS: usize = 16;
+
+/// Rows per sub-block of the kernel products: 2048 rows of a 6-column `x` (98 KB) stay in the
+/// second-level cache while the basis columns stream past.
+const SUB_ROWS: usize = 2048;
+
+/// The columns of `a` as slices, if each is contiguous.
+fn columns<'a>(a: MatRef<'a, f64>) -> Option<Vec<&'a [f64]>> {
+    (0..a.ncols())
+        .map(|c| a.col(c).try_as_col_major().map(|c| c.as_slice()))
+        .collect()
+}
+
+/// The columns of `a` as mutable slices, if each is contiguous.
+fn columns_mut<'a>(a: MatMut<'a, f64>) -> Option<Vec<&'a mut [f64]>> {
+    let mut out = Vec::with_capacity(a.ncols());
+    let mut rest = a;
+    while rest.ncols() > 0 {
+        let (first, tail) = rest.split_at_col_mut(1);
+        out.push(first.col_mut(0).try_as_col_major_mut()?.as_slice_mut());
+        rest = tail;
+    }
+    Some(out)
+}
+
+/// `d[a·q + j] = Σ_{r0 ≤ r < r1} w_a[r] x_j[r]` (`q = x.len()`), over row chunks of [`ROWS`]
+/// in parallel, partial sums added in a fixed tree order (as [`at_b`]).
+fn at_b_cols(w: &[&[f64]], x: &[&[f64]], r0: usize, r1: usize) -> Vec<f64> {
+    let (p, q) = (w.len(), x.len());
+    if r1 - r0 <= ROWS {
+        let mut d = vec![0.0; p * q];
+        for s0 in (r0..r1).step_by(SUB_ROWS) {
+            let s1 = (s0 + SUB_ROWS).min(r1);
+            let t: Vec<&[f64]> = x.iter().map(|c| &c[s0..s1]).collect();
+            for g in (0..p).step_by(4) {
+                let l: Vec<&[f64]> = w[g..(g + 4).min(p)].iter().map(|c| &c[s0..s1]).collect();
+                super::trisolve::kernel::dots_cols(&l, &t, &mut d[g * q..]);
+            }
+        }
+        return d;
+    }
+    let mid = r0 + split(r1 - r0);
+    let (mut top, bottom) = rayon::join(|| at_b_cols(w, x, r0, mid), || at_b_cols(w, x, mid, r1));
+    for (t, b) in top.iter_mut().zip(&bottom) {
+        *t += b;
+    }
+    top
+}
+
+/// `x_j −= Σ_a v_a d[a·q + j]` on the rows of the slices `x` (which start at row `r0` of
+/// `v`), over row chunks of [`ROWS`] in parallel.
+fn sub_a_c_cols(v: &[&[f64]], d: &[f64], q: usize, x: &mut [&mut [f64]], r0: usize) {
+    let n = x.first().map_or(0, |c| c.len());
+    let p = v.len();
+    if n <= ROWS {
+        let mut coef = Vec::with_capacity(4 * q);
+        for s0 in (0..n).step_by(SUB_ROWS) {
+            let s1 = (s0 + SUB_ROWS).min(n);
+            let mut t: Vec<&mut [f64]> = x.iter_mut().map(|c| &mut c[s0..s1]).collect();
+            for g in (0..p).step_by(4) {
+                let gw = (g + 4).min(p) - g;
+                let l: Vec<&[f64]> = v[g..g + gw].iter().map(|c| &c[r0 + s0..r0 + s1]).collect();
+                coef.clear();
+                coef.extend_from_slice(&d[g * q..(g + gw) * q]);
+                super::trisolve::kernel::update_cols(&l, &coef, &mut t);
+            }
+        }
+        return;
+    }
+    let mid = split(n);
+    let (mut top, mut bottom): (Vec<&mut [f64]>, Vec<&mut [f64]>) =
+        x.iter_mut().map(|c| c.split_at_mut(mid)).unzip();
+    rayon::join(
+        || sub_a_c_cols(v, d, q, &mut top, r0),
+        || sub_a_c_cols(v, d, q, &mut bottom, r0 + mid),
+    );
 }
 
 /// Reorders the columns of `a` in place so that new column `c` is old column `idx[c]`
@@ -188,6 +345,54 @@ mod tests {
             }
         }
         m
+    }
+
+    #[test]
+    fn fast_norms_agree_with_faer_and_survive_extreme_scales() {
+        let a = filled(1003, 3, 4);
+        for (c, nrm) in col_norms(a.as_ref()).iter().enumerate() {
+            let e = a.col(c).norm_l2();
+            assert!((nrm - e).abs() <= 1e-14 * e, "{nrm} vs {e}");
+        }
+        for scale in [1e-200, 1e200, 0.0] {
+            let x: Vec<f64> = (0..37).map(|i| scale * (i as f64 - 18.0)).collect();
+            let e = faer::ColRef::from_slice(&x).norm_l2();
+            let got = norm2(&x);
+            assert!(
+                got.is_finite() && (got - e).abs() <= 1e-14 * e,
+                "{scale}: {got} vs {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn kernel_projection_matches_faer_products() {
+        // n beyond one row chunk (the parallel split) and not a multiple of the kernels'
+        // blocks; p not a multiple of 4; q odd and even
+        for (n, p, q) in [(40_003, 13, 6), (40_003, 5, 1), (1_000, 4, 7), (17, 2, 3)] {
+            let v = filled(n, p, 1);
+            let w = filled(n, p, 2);
+            let x0 = filled(n, q, 3);
+            let mut x_ref = x0.clone();
+            let c_ref = at_b_faer(w.as_ref(), x_ref.as_ref());
+            add_a_c(x_ref.as_mut(), v.as_ref(), c_ref.as_ref(), -1.0);
+            let mut x = x0.clone();
+            let c = project(v.as_ref(), w.as_ref(), x.as_mut());
+            let scale = max_abs(c_ref.as_ref());
+            assert!(
+                max_abs((&c - &c_ref).as_ref()) <= 1e-12 * scale,
+                "Wᵀx, n {n} p {p} q {q}"
+            );
+            let xs = max_abs(x_ref.as_ref());
+            assert!(
+                max_abs((&x - &x_ref).as_ref()) <= 1e-12 * xs,
+                "x − Vc, n {n} p {p} q {q}"
+            );
+            assert!(
+                max_abs((&x - &x0).as_ref()) > 1e-3,
+                "the projection changed x"
+            );
+        }
     }
 
     #[test]

@@ -340,7 +340,7 @@ fn scatter_rows(w: &[f64], ld: usize, x: &mut [f64], k: usize) {
 /// The two inner kernels, on AVX2 with FMA when the processor has them. Both walk the rows
 /// in blocks of [`kernel::ROWS`] and serve every right-hand side from one block, so the panel
 /// columns are read from memory once and from the first-level cache `k` times.
-mod kernel {
+pub(super) mod kernel {
     /// Rows per block: 4 columns × 256 rows × 8 bytes = 8 KB of panel stay in L1.
     pub(super) const ROWS: usize = 256;
 
@@ -423,6 +423,45 @@ mod kernel {
                 for (a, la) in l.iter().enumerate() {
                     d[a * k + j] += la[r0..r1].iter().zip(t).map(|(x, y)| x * y).sum::<f64>();
                 }
+            }
+        }
+    }
+
+    /// `x_j[r] −= Σ_a l[a][r] · coef[a·k + j]` for the `k = x.len()` columns `x_j`, each as
+    /// long as `l[a]` (the products of [`crate::eigen::tall`] over a row chunk).
+    pub(in crate::eigen) fn update_cols(l: &[&[f64]], coef: &[f64], x: &mut [&mut [f64]]) {
+        let m = l[0].len();
+        let k = x.len();
+        assert!(l.iter().all(|c| c.len() == m) && !l.is_empty() && l.len() <= 4);
+        assert!(x.iter().all(|c| c.len() == m) && coef.len() >= l.len() * k);
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            // SAFETY: the processor supports AVX2 and FMA; the lengths are asserted above.
+            return unsafe { avx2::update_cols(l, coef, x) };
+        }
+        for (j, xj) in x.iter_mut().enumerate() {
+            for (r, xr) in xj.iter_mut().enumerate() {
+                for (a, la) in l.iter().enumerate() {
+                    *xr -= la[r] * coef[a * k + j];
+                }
+            }
+        }
+    }
+
+    /// `d[a·k + j] += l[a] · t_j` for the `k = t.len()` columns `t_j`.
+    pub(in crate::eigen) fn dots_cols(l: &[&[f64]], t: &[&[f64]], d: &mut [f64]) {
+        let m = l[0].len();
+        let k = t.len();
+        assert!(l.iter().all(|c| c.len() == m) && !l.is_empty() && l.len() <= 4);
+        assert!(t.iter().all(|c| c.len() == m) && d.len() >= l.len() * k);
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            // SAFETY: as in `update_cols`.
+            return unsafe { avx2::dots_cols(l, t, d) };
+        }
+        for (j, tj) in t.iter().enumerate() {
+            for (a, la) in l.iter().enumerate() {
+                d[a * k + j] += la.iter().zip(*tj).map(|(x, y)| x * y).sum::<f64>();
             }
         }
     }
@@ -559,6 +598,70 @@ mod kernel {
                 }
             }
             out
+        }
+
+        /// See [`super::update_cols`].
+        ///
+        /// # Safety
+        /// AVX2 and FMA; the lengths asserted by [`super::update_cols`].
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn update_cols(l: &[&[f64]], coef: &[f64], x: &mut [&mut [f64]]) {
+            let m = l[0].len();
+            let q = l.len();
+            let k = x.len();
+            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+            let c = |j: usize| -> [f64; 4] {
+                std::array::from_fn(|a| if a < q { coef[a * k + j] } else { 0.0 })
+            };
+            let xp: Vec<*mut f64> = x.iter_mut().map(|c| c.as_mut_ptr()).collect();
+            for r0 in (0..m).step_by(ROWS) {
+                let r1 = (r0 + ROWS).min(m);
+                let mut j = 0;
+                // SAFETY: rows r0..r1 < m of every column (asserted by the caller).
+                unsafe {
+                    while j + 2 <= k {
+                        update_rows::<2>(&lp, q, &[c(j), c(j + 1)], [xp[j], xp[j + 1]], r0, r1);
+                        j += 2;
+                    }
+                    if j < k {
+                        update_rows::<1>(&lp, q, &[c(j)], [xp[j]], r0, r1);
+                    }
+                }
+            }
+        }
+
+        /// See [`super::dots_cols`].
+        ///
+        /// # Safety
+        /// AVX2 and FMA; the lengths asserted by [`super::dots_cols`].
+        #[target_feature(enable = "avx2,fma")]
+        pub(super) unsafe fn dots_cols(l: &[&[f64]], t: &[&[f64]], d: &mut [f64]) {
+            let m = l[0].len();
+            let q = l.len();
+            let k = t.len();
+            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+            for r0 in (0..m).step_by(ROWS) {
+                let r1 = (r0 + ROWS).min(m);
+                let mut j = 0;
+                // SAFETY: as in `update_cols`.
+                unsafe {
+                    while j + 2 <= k {
+                        let o = dots_rows::<2>(&lp, [t[j].as_ptr(), t[j + 1].as_ptr()], r0, r1);
+                        for (jj, oj) in o.iter().enumerate() {
+                            for a in 0..q {
+                                d[a * k + j + jj] += oj[a];
+                            }
+                        }
+                        j += 2;
+                    }
+                    if j < k {
+                        let o = dots_rows::<1>(&lp, [t[j].as_ptr()], r0, r1);
+                        for a in 0..q {
+                            d[a * k + j] += o[0][a];
+                        }
+                    }
+                }
+            }
         }
 
         /// See [`super::dots`].
