@@ -442,6 +442,18 @@ impl HalfSymbolic {
     }
 }
 
+/// Frees the panels of the supernodes that hold only separator columns (the last ones): once
+/// `G_h` is read off and the separator block replaced by the identity, the solves skip them
+/// (on the 37k cabinet 12 M values, 96 MB, for the two halves; 5154² / 2 per half on the
+/// 150k).
+fn drop_separator_panels(s: &SymbolicSupernodalCholesky<usize>, nh: usize, values: &mut Vec<f64>) {
+    let begin = s.supernode_begin();
+    if let Some(first) = (0..s.n_supernodes()).find(|&sn| begin[sn] >= nh) {
+        values.truncate(s.col_ptr_for_val()[first]);
+        values.shrink_to_fit();
+    }
+}
+
 /// Why a half's sparse factorisation stopped (local index in `B_h`).
 enum HalfFail {
     NotPositive(usize),
@@ -574,9 +586,9 @@ impl SplitSymbolic {
         let stack = MemStack::new(&mut mem);
         // faer zero-fills the values itself; a recycled buffer has its pages mapped already
         let mut values = std::mem::take(&mut *half.spare.lock().unwrap_or_else(|e| e.into_inner()));
-        if values.len() != sym.len_val() {
-            values = vec![0.0f64; sym.len_val()];
-        }
+        // a recycled buffer lost its separator panels (see `drop_separator_panels`): only
+        // those pages are new
+        values.resize(sym.len_val(), 0.0);
         if ldlt {
             let r = sym.factorize_numeric_ldlt::<f64>(
                 &mut values,
@@ -665,6 +677,7 @@ impl SplitSymbolic {
                 }
             }
             lss[(0, 0)] = f64::NAN;
+            drop_separator_panels(s, nh, &mut values);
             return Ok((HalfNumeric { values }, piv, lss, u00));
         }
         // G_h = L⁽ʰ⁾ D⁽ʰ⁾ L⁽ʰ⁾ᵀ (lower triangle)
@@ -703,6 +716,7 @@ impl SplitSymbolic {
                 );
             }
         }
+        drop_separator_panels(s, nh, &mut values);
         Ok((HalfNumeric { values }, piv, g, f64::NAN))
     }
 
