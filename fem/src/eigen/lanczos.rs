@@ -58,7 +58,7 @@
 
 use std::time::{Duration, Instant};
 
-use faer::reborrow::{IntoConst, ReborrowMut};
+use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
 
@@ -298,11 +298,11 @@ fn m_orthonormalize(
     ctx: &mut Ctx<'_, '_>,
     v: MatRef<'_, f64>,
     w: MatRef<'_, f64>,
-    u: &mut Mat<f64>,
-    wu: &mut Mat<f64>,
+    mut u: MatMut<'_, f64>,
+    mut wu: MatMut<'_, f64>,
     ref_norm: &[f64],
 ) -> Result<Mat<f64>, EigenError> {
-    if let Some(r) = chol_qr2(u, wu, ref_norm) {
+    if let Some(r) = chol_qr2(u.rb_mut(), wu.rb_mut(), ref_norm) {
         return Ok(r);
     }
     let b = u.ncols();
@@ -314,20 +314,20 @@ fn m_orthonormalize(
             for _ in 0..2 {
                 for d in 0..c {
                     let coef = {
-                        let (wd, _) = col_pair(wu, d, c);
-                        dot(wd, u.col_as_slice(c))
+                        let (wd, _) = col_pair(wu.rb_mut(), d, c);
+                        dot(wd, col_slice(u.rb(), c))
                     };
-                    let (ud, uc) = col_pair(u, d, c);
+                    let (ud, uc) = col_pair(u.rb_mut(), d, c);
                     axpy(uc, -coef, ud);
-                    let (wd, wc) = col_pair(wu, d, c);
+                    let (wd, wc) = col_pair(wu.rb_mut(), d, c);
                     axpy(wc, -coef, wd);
                     if !refilled {
                         r[(d, c)] += coef;
                     }
                 }
             }
-            let nrm2 = dot(u.col_as_slice(c), wu.col_as_slice(c));
-            let enorm = dot(u.col_as_slice(c), u.col_as_slice(c)).sqrt();
+            let nrm2 = dot(col_slice(u.rb(), c), col_slice(wu.rb(), c));
+            let enorm = dot(col_slice(u.rb(), c), col_slice(u.rb(), c)).sqrt();
             let ok = nrm2 > 0.0
                 && nrm2.is_finite()
                 && enorm > 1e-10 * ref_norm[c].max(f64::MIN_POSITIVE);
@@ -337,8 +337,8 @@ fn m_orthonormalize(
                     r[(c, c)] = nrm;
                 }
                 let s = 1.0 / nrm;
-                u.col_as_slice_mut(c).iter_mut().for_each(|x| *x *= s);
-                wu.col_as_slice_mut(c).iter_mut().for_each(|x| *x *= s);
+                u.rb_mut().col_mut(c).iter_mut().for_each(|x| *x *= s);
+                wu.rb_mut().col_mut(c).iter_mut().for_each(|x| *x *= s);
                 break;
             }
             if refilled {
@@ -357,8 +357,8 @@ fn m_orthonormalize(
             ctx.solve(x.as_mut());
             project_out(v, w, x.as_mut());
             ctx.mul_m(x.as_ref(), mx.as_mut());
-            u.col_mut(c).copy_from(x.col(0));
-            wu.col_mut(c).copy_from(mx.col(0));
+            u.rb_mut().col_mut(c).copy_from(x.col(0));
+            wu.rb_mut().col_mut(c).copy_from(mx.col(0));
         }
     }
     Ok(r)
@@ -375,7 +375,7 @@ fn m_orthonormalize(
 /// not safely of full rank: the first pass sees a column that keeps less than 1e-4 of its
 /// `M`-norm against the columns before it (CholQR loses `cond(u)²` digits), or one whose
 /// Euclidean norm shrank below 1e-10 of `ref_norm`, or a Cholesky breakdown.
-fn chol_qr2(u: &mut Mat<f64>, wu: &mut Mat<f64>, ref_norm: &[f64]) -> Option<Mat<f64>> {
+fn chol_qr2(mut u: MatMut<'_, f64>, mut wu: MatMut<'_, f64>, ref_norm: &[f64]) -> Option<Mat<f64>> {
     let b = u.ncols();
     let mut r_total = Mat::<f64>::identity(b, b);
     for pass in 0..2 {
@@ -408,10 +408,18 @@ fn chol_qr2(u: &mut Mat<f64>, wu: &mut Mat<f64>, ref_norm: &[f64]) -> Option<Mat
     Some(r_total)
 }
 
+/// Column `c` as a contiguous slice.
+fn col_slice(a: MatRef<'_, f64>, c: usize) -> &[f64] {
+    a.col(c)
+        .try_as_col_major()
+        .expect("contiguous column")
+        .as_slice()
+}
+
 /// Column `d < c` shared and column `c` mutable, as contiguous slices.
-fn col_pair(a: &mut Mat<f64>, d: usize, c: usize) -> (&[f64], &mut [f64]) {
+fn col_pair(a: MatMut<'_, f64>, d: usize, c: usize) -> (&[f64], &mut [f64]) {
     debug_assert!(d < c);
-    let (left, right) = a.as_mut().split_at_col_mut(c);
+    let (left, right) = a.split_at_col_mut(c);
     let left = left.into_const();
     let l = left
         .col(d)
@@ -648,15 +656,14 @@ where
             &mut ctx,
             empty.as_ref(),
             empty.as_ref(),
-            &mut u,
-            &mut wu,
+            u.as_mut(),
+            wu.as_mut(),
             &ref_norm,
         )?;
         v.subcols_mut(0, b).copy_from(&u);
         w.subcols_mut(0, b).copy_from(&wu);
     }
 
-    let (mut u, mut wu) = (Mat::<f64>::zeros(n, b), Mat::<f64>::zeros(n, b));
     let mut j = 0usize; // complete columns; block [j, j+b) is the residual block
     let mut tol = params.tolerance;
     let mut restarts = 0usize;
@@ -669,19 +676,19 @@ where
     loop {
         // ---- expand the basis to mcap complete columns ----
         while j + b <= mcap {
-            // the block's buffers are reused: at 892k rows an n × 6 block is 43 MB, above
-            // glibc's largest mmap threshold, so a fresh one costs a mapping and its page faults
+            // the new block is built in its place in V and W (no n × b buffers and no copies
+            // into the basis: 4 ms a step on the 37k cabinet)
+            let (v_old, v_rest) = v.as_mut().split_at_col_mut(j + b);
+            let mut u = v_rest.subcols_mut(0, b);
             u.copy_from(w.subcols(j, b));
-            ctx.solve(u.as_mut());
+            let (w_old, w_rest) = w.as_mut().split_at_col_mut(j + b);
+            let (v_old, w_old) = (v_old.into_const(), w_old.into_const());
+            let mut wu = w_rest.subcols_mut(0, b);
+            ctx.solve(u.rb_mut());
             info.iterations += 1;
             let t_o = Instant::now();
-            let ref_norm = tall::col_norms(u.as_ref());
-            let h = project_out_local_first(
-                v.subcols(0, j + b),
-                w.subcols(0, j + b),
-                u.as_mut(),
-                2 * b,
-            );
+            let ref_norm = tall::col_norms(u.rb());
+            let h = project_out_local_first(v_old, w_old, u.rb_mut(), 2 * b);
             // T[0..j+b, j..j+b] = H (the diagonal block symmetrised)
             for c in 0..b {
                 for i in 0..j {
@@ -693,17 +700,8 @@ where
                     t[(j + i, j + c)] = s;
                 }
             }
-            ctx.mul_m(u.as_ref(), wu.as_mut());
-            let r = m_orthonormalize(
-                &mut ctx,
-                v.subcols(0, j + b),
-                w.subcols(0, j + b),
-                &mut u,
-                &mut wu,
-                &ref_norm,
-            )?;
-            v.subcols_mut(j + b, b).copy_from(&u);
-            w.subcols_mut(j + b, b).copy_from(&wu);
+            ctx.mul_m(u.rb(), wu.rb_mut());
+            let r = m_orthonormalize(&mut ctx, v_old, w_old, u, wu, &ref_norm)?;
             for c in 0..b {
                 for i in 0..b {
                     t[(j + b + i, j + c)] = r[(i, c)];
