@@ -205,7 +205,7 @@ fn panel_in<const W: usize>(
             .par_iter()
             .zip(own.into_par_iter())
             .zip(far.par_iter_mut())
-            .for_each(|((&(j0, j1), own), far)| accumulate::<W>(a, xt, own, far, j0, j1));
+            .for_each(|((&(j0, j1), own), far)| accumulate_best::<W>(a, xt, own, far, j0, j1));
         // y[j1_c ..] += far_c, in chunk order for every row.
         y.par_chunks_mut(ROW_BLOCK)
             .enumerate()
@@ -220,7 +220,7 @@ fn panel_in<const W: usize>(
                 }
             });
     } else {
-        accumulate::<W>(a, xt, y, &mut [], 0, n);
+        accumulate_best::<W>(a, xt, y, &mut [], 0, n);
     }
     for (blk, rows) in y.chunks(ROW_BLOCK).enumerate() {
         let r0 = blk * ROW_BLOCK;
@@ -272,7 +272,7 @@ fn split_by_nnz(a: SparseColMatRef<'_, usize, f64>, parts: usize) -> Vec<(usize,
 /// of column `j` from position `k` on, the first `GROUP` rows of column `j` are
 /// `j..j + GROUP`, and every later row lies below them. Returns the position ranges'
 /// starts of the `GROUP` columns and the number of shared rows below the block.
-#[inline]
+#[inline(always)]
 fn node_group(
     a: SparseColMatRef<'_, usize, f64>,
     j: usize,
@@ -310,8 +310,41 @@ fn node_group(
     Some((starts, len - GROUP))
 }
 
+/// [`accumulate`] compiled for AVX2 with FMA when the processor has them (runtime detection;
+/// the `[f64; W]` row operations then use 256-bit registers). Same arithmetic, same order.
+fn accumulate_best<const W: usize>(
+    a: SparseColMatRef<'_, usize, f64>,
+    xt: &[[f64; W]],
+    own: &mut [[f64; W]],
+    far: &mut [[f64; W]],
+    j0: usize,
+    j1: usize,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2<const W: usize>(
+            a: SparseColMatRef<'_, usize, f64>,
+            xt: &[[f64; W]],
+            own: &mut [[f64; W]],
+            far: &mut [[f64; W]],
+            j0: usize,
+            j1: usize,
+        ) {
+            accumulate::<W>(a, xt, own, far, j0, j1)
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor supports AVX2 and FMA (checked at run time).
+            return unsafe { avx2::<W>(a, xt, own, far, j0, j1) };
+        }
+    }
+    accumulate::<W>(a, xt, own, far, j0, j1)
+}
+
 /// `y += (L + Lᵀ − diag) x` restricted to the stored columns `j0..j1`: rows `j0..j1` go to
 /// `own` (indexed from `j0`), rows `≥ j1` to `far` (indexed from `j1`, length `n − j1`).
+#[inline(always)]
 fn accumulate<const W: usize>(
     a: SparseColMatRef<'_, usize, f64>,
     xt: &[[f64; W]],
