@@ -439,6 +439,12 @@ pub(super) mod kernel {
             // SAFETY: the processor supports AVX2 and FMA; the lengths are asserted above.
             return unsafe { avx2::update_cols(l, coef, x) };
         }
+        update_cols_portable(l, coef, x);
+    }
+
+    /// [`update_cols`] without SIMD intrinsics.
+    pub(super) fn update_cols_portable(l: &[&[f64]], coef: &[f64], x: &mut [&mut [f64]]) {
+        let k = x.len();
         for (j, xj) in x.iter_mut().enumerate() {
             for (r, xr) in xj.iter_mut().enumerate() {
                 for (a, la) in l.iter().enumerate() {
@@ -459,6 +465,12 @@ pub(super) mod kernel {
             // SAFETY: as in `update_cols`.
             return unsafe { avx2::dots_cols(l, t, d) };
         }
+        dots_cols_portable(l, t, d);
+    }
+
+    /// [`dots_cols`] without SIMD intrinsics.
+    pub(super) fn dots_cols_portable(l: &[&[f64]], t: &[&[f64]], d: &mut [f64]) {
+        let k = t.len();
         for (j, tj) in t.iter().enumerate() {
             for (a, la) in l.iter().enumerate() {
                 d[a * k + j] += la.iter().zip(*tj).map(|(x, y)| x * y).sum::<f64>();
@@ -853,6 +865,41 @@ mod tests {
                 assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "dots {a} vs {b}");
             }
             assert!(d2.iter().any(|&x| x != 0.5), "the dots did something");
+            // the column-slice forms of the tall products, on the rows s..s+m
+            let lc: Vec<&[f64]> = l.to_vec();
+            let (mut c1, mut c2) = (w0.clone(), w0.clone());
+            {
+                let mut x1: Vec<&mut [f64]> =
+                    c1.chunks_exact_mut(ld).map(|c| &mut c[s..s + m]).collect();
+                let mut x2: Vec<&mut [f64]> =
+                    c2.chunks_exact_mut(ld).map(|c| &mut c[s..s + m]).collect();
+                kernel::update_cols(&lc, &coef, &mut x1);
+                kernel::update_cols_portable(&lc, &coef, &mut x2);
+            }
+            for ((a, b), c) in c1.iter().zip(&c2).zip(&w1) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "update_cols {a} vs {b}"
+                );
+                assert!(
+                    (a - c).abs() <= 1e-12 * c.abs().max(1.0),
+                    "update_cols vs update"
+                );
+            }
+            let t: Vec<&[f64]> = w0.chunks_exact(ld).map(|c| &c[s..s + m]).collect();
+            let (mut e1, mut e2) = (vec![0.5; q * k], vec![0.5; q * k]);
+            kernel::dots_cols(&lc, &t, &mut e1);
+            kernel::dots_cols_portable(&lc, &t, &mut e2);
+            for ((a, b), c) in e1.iter().zip(&e2).zip(&d1) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "dots_cols {a} vs {b}"
+                );
+                assert!(
+                    (a - c).abs() <= 1e-12 * c.abs().max(1.0),
+                    "dots_cols vs dots"
+                );
+            }
         }
     }
 
