@@ -368,8 +368,7 @@ impl ShiftedSymbolic {
         let (pattern, argsort) = match built {
             Some(b) => b,
             None => {
-                let ks = k;
-                if union.col_ptr() == ks.col_ptr() && union.row_idx() == ks.row_idx() {
+                if union.col_ptr() == k.col_ptr() && union.row_idx() == k.row_idx() {
                     (union.clone(), None)
                 } else {
                     // unsorted or duplicate rows in K: faer's sort sums them

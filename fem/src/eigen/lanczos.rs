@@ -389,7 +389,7 @@ fn chol_qr2(mut u: MatMut<'_, f64>, mut wu: MatMut<'_, f64>, ref_norm: &[f64]) -
         if pass == 0 {
             for c in 0..b {
                 let keep = l[(c, c)] * l[(c, c)] / g[(c, c)];
-                let enorm = tall::col_norms(u.as_ref().subcols(c, 1))[0];
+                let enorm = tall::col_norm(u.rb().col(c));
                 let full_rank = keep >= 1e-8 && enorm > 1e-10 * ref_norm[c].max(f64::MIN_POSITIVE);
                 if !full_rank {
                     return None;

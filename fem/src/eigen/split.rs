@@ -920,7 +920,8 @@ impl SplitSymbolic {
     }
 
     /// Forward pass of half `h` on `[b_h; 0]`: leaves `[D_h⁻¹ y_h; −LS_h y_h]` in `x`
-    /// (`k` columns of `n_h + |S_h|` rows, column-major; its previous content is discarded).
+    /// (`n_h + |S_h|` rows of `k` values each, by rows as [`trisolve::Block`]; its previous
+    /// content is discarded).
     fn forward(
         &self,
         h: usize,
