@@ -137,22 +137,7 @@ pub fn assemble_system(
     fixes: &[Fix],
     mass: MassKind,
 ) -> Result<System, FemError> {
-    let t0 = Instant::now();
-    let fixed = fixed_dofs(&model.mesh, fixes)?;
-    let assembler = Assembler::new(model, &fixed)?;
-    let pattern_time = t0.elapsed();
-    let t1 = Instant::now();
-    let (k, m) = assembler.assemble_pair(model, mass);
-    let assembly_time = t1.elapsed();
-    Ok(System {
-        assembler,
-        k,
-        m,
-        pattern_time,
-        assembly_time,
-        analysis: None,
-        assembly_wall: assembly_time,
-    })
+    assemble(model, fixes, mass, None)
 }
 
 /// As [`assemble_system`], with the symbolic analysis of `K − σM` (fill-reducing `ordering`,
@@ -168,12 +153,22 @@ pub fn assemble_system_analysed(
     mass: MassKind,
     ordering: &Ordering,
 ) -> Result<System, FemError> {
+    assemble(model, fixes, mass, Some(ordering))
+}
+
+/// [`assemble_system`], and with an `ordering` the analysis beside the assembly.
+fn assemble(
+    model: &ShellModel,
+    fixes: &[Fix],
+    mass: MassKind,
+    ordering: Option<&Ordering>,
+) -> Result<System, FemError> {
     let t0 = Instant::now();
     let fixed = fixed_dofs(&model.mesh, fixes)?;
     let assembler = Assembler::new(model, &fixed)?;
     let pattern_time = t0.elapsed();
     let t1 = Instant::now();
-    let analyse = assembler.n() >= crate::eigen::DENSE_FALLBACK_DOFS;
+    let ordering = ordering.filter(|_| assembler.n() >= crate::eigen::DENSE_FALLBACK_DOFS);
     let ((k, m, assembly_time), analysis) = rayon::join(
         || {
             let t = Instant::now();
@@ -181,9 +176,9 @@ pub fn assemble_system_analysed(
             (k, m, t.elapsed())
         },
         || {
-            analyse.then(|| {
+            ordering.map(|o| {
                 let p = assembler.pattern();
-                ShiftedSymbolic::from_patterns(p, p, ordering)
+                ShiftedSymbolic::from_patterns(p, p, o)
             })
         },
     );
