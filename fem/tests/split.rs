@@ -134,6 +134,19 @@ fn compare_solves_with(k: &Sp, m: &Sp, shifts: &[(f64, FactorKind)], ordering: &
     assert_eq!(n0 + n1 + ns, n);
     assert!(n0.min(n1) * 4 >= n0 + n1, "{n0} {n1}");
     assert!(plain.split_sizes().is_none());
+    // the split's counts (halves' own columns and a dense separator) against faer's symbolic
+    // factor of the whole matrix: equal up to supernode relaxation and separator fill (equal
+    // to the last digit on the 2k and 10k cabinets)
+    let (a, b) = (split.nnz_l() as f64, plain.nnz_l() as f64);
+    assert!(
+        (a - b).abs() <= 0.01 * b,
+        "{ordering:?}: nnz(L) split {a} vs {b}"
+    );
+    let (a, b) = (split.flops(), plain.flops());
+    assert!(
+        (a - b).abs() <= 0.01 * b,
+        "{ordering:?}: flops split {a:e} vs {b:e}"
+    );
     let b = rhs(n, 6, 7);
     for &(sigma, kind) in shifts {
         let fs = split

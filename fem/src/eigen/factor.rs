@@ -23,8 +23,11 @@
 //! * **Split factorisation** (default for nested dissection above
 //!   [`ShiftedSymbolic::SPLIT_MIN_DOFS`]; [`ShiftedSymbolic::new_with_split`], `split.rs`): the two
 //!   halves below the top separator factored concurrently and the separator's Schur complement
-//!   densely.
+//!   densely. The top separator is found in the column elimination tree (Liu's algorithm); the
+//!   halves get their own symbolic factors, and the symbolic factor of the whole `A` is only
+//!   built should a factorisation fall back to the unsplit path.
 
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -133,7 +136,10 @@ pub struct ShiftedSymbolic {
     /// entry by entry; otherwise faer's argsort of all their entries.
     argsort: Option<Argsort<usize>>,
     nnz_k: usize,
-    symbolic: SymbolicCholesky<usize>,
+    /// faer's symbolic Cholesky of the whole `A`: computed with the analysis unless the
+    /// factorisation is split, then on first need (a split factorisation falling back to the
+    /// unsplit one).
+    symbolic: OnceLock<Result<SymbolicCholesky<usize>, EigenError>>,
     perm_fwd: Vec<usize>,
     nnz_l: usize,
     flops: f64,
@@ -200,6 +206,79 @@ fn check_patterns(
     check_lower(k, "K")?;
     check_lower(m, "M")?;
     Ok(n)
+}
+
+/// Checks that `fwd` is a permutation of `0..n`.
+fn check_permutation(fwd: &[usize], n: usize) -> Result<(), EigenError> {
+    if fwd.len() != n {
+        return Err(EigenError::InvalidParameter {
+            name: "ordering",
+            reason: format!("custom permutation has length {}, expected {n}", fwd.len()),
+        });
+    }
+    let mut seen = vec![false; n];
+    for (i, &f) in fwd.iter().enumerate() {
+        if f >= n || seen[f] {
+            return Err(EigenError::InvalidParameter {
+                name: "ordering",
+                reason: format!(
+                    "custom permutation is not a permutation of 0..{n} (entry {i} = {f})"
+                ),
+            });
+        }
+        seen[f] = true;
+    }
+    Ok(())
+}
+
+/// faer's supernodal symbolic Cholesky of `pattern` in the order `fwd` (a permutation checked
+/// by [`check_permutation`]), or in faer's AMD order for `None`.
+fn symbolic_of(
+    pattern: SymbolicSparseColMatRef<'_, usize>,
+    fwd: Option<&[usize]>,
+) -> Result<SymbolicCholesky<usize>, EigenError> {
+    let n = pattern.ncols();
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        ..Default::default()
+    };
+    let inv;
+    let ord = match fwd {
+        Some(fwd) => {
+            let mut p = vec![0usize; n];
+            for (i, &f) in fwd.iter().enumerate() {
+                p[f] = i;
+            }
+            inv = p;
+            SymmetricOrdering::Custom(PermRef::new_checked(fwd, &inv, n))
+        }
+        None => SymmetricOrdering::Amd,
+    };
+    factorize_symbolic_cholesky(pattern, Side::Lower, ord, params)
+        .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky: {e:?}")))
+}
+
+/// `(nnz(L), flops, supernodes)` of a symbolic factor: `Σ_j c_j` and `Σ_j c_j²` over its
+/// (supernodal, relaxation zeros included) column counts.
+fn counts_of(symbolic: &SymbolicCholesky<usize>) -> (usize, f64, usize) {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let (begin, end, pat) = (s.supernode_begin(), s.supernode_end(), s.nnz_per_super());
+            let mut nnz = 0usize;
+            let mut flops = 0.0f64;
+            for sn in 0..s.n_supernodes() {
+                let nc = end[sn] - begin[sn];
+                let nr = nc + pat[sn];
+                for jl in 0..nc {
+                    let cnt = (nr - jl) as f64;
+                    nnz += nr - jl;
+                    flops += cnt * cnt;
+                }
+            }
+            (nnz, flops, s.n_supernodes())
+        }
+        SymbolicCholeskyRaw::Simplicial(s) => (s.len_val(), f64::NAN, 0),
+    }
 }
 
 impl ShiftedSymbolic {
@@ -278,48 +357,10 @@ impl ShiftedSymbolic {
         let t0 = Instant::now();
         let n = check_patterns(k, m)?;
         let nnz_k = k.compute_nnz();
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        let symbolic_of = |pattern: SymbolicSparseColMatRef<'_, usize>,
-                           fwd: Option<&[usize]>|
-         -> Result<SymbolicCholesky<usize>, EigenError> {
-            let inv;
-            let ord = match fwd {
-                Some(fwd) => {
-                    if fwd.len() != n {
-                        return Err(EigenError::InvalidParameter {
-                            name: "ordering",
-                            reason: format!(
-                                "custom permutation has length {}, expected {n}",
-                                fwd.len()
-                            ),
-                        });
-                    }
-                    let mut p = vec![usize::MAX; n];
-                    for (i, &f) in fwd.iter().enumerate() {
-                        if f >= n || p[f] != usize::MAX {
-                            return Err(EigenError::InvalidParameter {
-                                name: "ordering",
-                                reason: format!(
-                                    "custom permutation is not a permutation of 0..{n} (entry {i} = {f})"
-                                ),
-                            });
-                        }
-                        p[f] = i;
-                    }
-                    inv = p;
-                    SymmetricOrdering::Custom(PermRef::new_checked(fwd, &inv, n))
-                }
-                None => SymmetricOrdering::Amd,
-            };
-            factorize_symbolic_cholesky(pattern, Side::Lower, ord, params)
-                .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky: {e:?}")))
-        };
         // Two independent halves, computed concurrently: (1) the pattern with its argsort
         // (faer's per-column sort of all entries of K and M, for `assemble`); (2) the union
-        // pattern merged column by column, the ordering on it and faer's symbolic Cholesky.
+        // pattern merged column by column, the ordering on it and (unless the factorisation
+        // is to be split: then the halves' analyses replace it) faer's symbolic Cholesky.
         // When K and M have one pattern (sorted, duplicate-free: then it is the union), no
         // argsort is needed; the structural comparison is checked against the union below.
         let shared = k.col_ptr() == m.col_ptr()
@@ -358,7 +399,15 @@ impl ShiftedSymbolic {
                     Ordering::Metis => Some(super::metis::metis_nested_dissection(union.as_ref())?),
                     Ordering::Custom(fwd) => Some(fwd.clone()),
                 };
-                let symbolic = symbolic_of(union.as_ref(), fwd.as_deref())?;
+                if let Some(f) = &fwd {
+                    check_permutation(f, n)?;
+                }
+                // the whole symbolic factor is needed now unless a split is tried (AMD orders
+                // inside faer's analysis)
+                let symbolic = match (&fwd, split_min_dofs) {
+                    (Some(_), Some(t)) if n >= t => None,
+                    _ => Some(symbolic_of(union.as_ref(), fwd.as_deref())?),
+                };
                 Ok::<_, EigenError>((union, fwd, symbolic))
             },
         );
@@ -380,36 +429,27 @@ impl ShiftedSymbolic {
         // differ, the analysis is redone on faer's
         let same = union.col_ptr() == pattern.col_ptr() && union.row_idx() == pattern.row_idx();
         drop(union);
-        if !same {
-            symbolic = symbolic_of(pattern.as_ref(), fwd.as_deref())?;
+        if !same && symbolic.is_some() {
+            symbolic = Some(symbolic_of(pattern.as_ref(), fwd.as_deref())?);
         }
-        let perm_fwd = match symbolic.perm() {
+        // without `fwd` (AMD) the order is the symbolic analysis's own
+        let perm_fwd = fwd.unwrap_or_else(|| match symbolic.as_ref().and_then(|s| s.perm()) {
             Some(p) => p.arrays().0.to_vec(),
             None => (0..n).collect(),
-        };
-        let (nnz_l, flops, n_supernodes) = match symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(s) => {
-                let begin = s.supernode_begin();
-                let end = s.supernode_end();
-                let pat = s.nnz_per_super();
-                let mut nnz = 0usize;
-                let mut flops = 0.0f64;
-                for sn in 0..s.n_supernodes() {
-                    let nc = end[sn] - begin[sn];
-                    let nr = nc + pat[sn];
-                    for jl in 0..nc {
-                        let cnt = (nr - jl) as f64;
-                        nnz += nr - jl;
-                        flops += cnt * cnt;
-                    }
-                }
-                (nnz, flops, s.n_supernodes())
-            }
-            SymbolicCholeskyRaw::Simplicial(s) => (s.len_val(), f64::NAN, 0),
-        };
-        let split = match split_min_dofs {
-            Some(t) if n >= t => split::SplitSymbolic::new(&pattern, &perm_fwd, &symbolic)?,
+        });
+        let split = match (&symbolic, split_min_dofs) {
+            (None, Some(_)) => split::SplitSymbolic::new(&pattern, &perm_fwd)?,
             _ => None,
+        };
+        let analysed = |s: SymbolicCholesky<usize>| {
+            let counts = counts_of(&s);
+            (OnceLock::from(Ok(s)), counts)
+        };
+        let (symbolic, (nnz_l, flops, n_supernodes)) = match (symbolic, &split) {
+            (Some(s), _) => analysed(s),
+            // split: the whole analysis only on a fallback
+            (None, Some(sp)) => (OnceLock::new(), sp.factor_counts()),
+            (None, None) => analysed(symbolic_of(pattern.as_ref(), Some(&perm_fwd))?),
         };
         Ok(Self {
             n,
@@ -433,6 +473,15 @@ impl ShiftedSymbolic {
         if let Some(sp) = &self.split {
             sp.release();
         }
+    }
+
+    /// faer's symbolic Cholesky of the whole `K − σM` (computed on first use when the
+    /// factorisation is split).
+    fn full_symbolic(&self) -> Result<&SymbolicCholesky<usize>, EigenError> {
+        self.symbolic
+            .get_or_init(|| symbolic_of(self.pattern.as_ref(), Some(&self.perm_fwd)))
+            .as_ref()
+            .map_err(Clone::clone)
     }
 
     /// Dimension `n`.
@@ -588,6 +637,7 @@ impl ShiftedSymbolic {
             if let split::SplitOutcome::Done(sf) = out {
                 return Ok(ShiftedFactor {
                     sym: self,
+                    full: None,
                     sigma,
                     kind,
                     values: Vec::new(),
@@ -600,7 +650,7 @@ impl ShiftedSymbolic {
                 });
             }
         }
-        let sym = &self.symbolic;
+        let sym = self.full_symbolic()?;
         let mut req = vec![
             sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
             sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
@@ -674,6 +724,7 @@ impl ShiftedSymbolic {
         }
         let mut f = ShiftedFactor {
             sym: self,
+            full: Some(sym),
             sigma,
             kind,
             values,
@@ -701,6 +752,8 @@ struct Lblt {
 #[derive(Debug)]
 pub struct ShiftedFactor<'a> {
     sym: &'a ShiftedSymbolic,
+    /// The whole symbolic factor, for an unsplit factorisation.
+    full: Option<&'a SymbolicCholesky<usize>>,
     sigma: f64,
     kind: FactorKind,
     values: Vec<f64>,
@@ -756,7 +809,7 @@ impl<'a> ShiftedFactor<'a> {
     }
 
     fn scan_pivots(&mut self, diag: &[f64], max_diag: f64, tol: f64) -> Result<(), EigenError> {
-        let SymbolicCholeskyRaw::Supernodal(s) = self.sym.symbolic.raw() else {
+        let Some(SymbolicCholeskyRaw::Supernodal(s)) = self.full.map(|f| f.raw()) else {
             return Err(EigenError::Factorization(
                 "expected a supernodal factor".into(),
             ));
@@ -846,20 +899,18 @@ impl<'a> ShiftedFactor<'a> {
         Ok(())
     }
 
-    /// Scratch needed by [`Self::solve_in_place`] for `k` right-hand sides.
-    fn solve_scratch(&self, k: usize, par: Par) -> StackReq {
-        self.sym.symbolic.solve_in_place_scratch::<f64>(k, par)
-    }
-
     /// Overwrites `rhs` (`n × k`) with `(K − σM)⁻¹ rhs`; all columns in one pass over `L`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, f64>, par: Par) {
-        if let (Some(sp), Some(sf)) = (&self.sym.split, &self.split) {
-            sp.solve_in_place(sf, rhs, &self.sym.perm_fwd, par);
-            return;
-        }
-        let mut mem = MemBuffer::new(self.solve_scratch(rhs.ncols(), par));
+        let sym = match (&self.sym.split, &self.split, self.full) {
+            (Some(sp), Some(sf), _) => {
+                sp.solve_in_place(sf, rhs, &self.sym.perm_fwd, par);
+                return;
+            }
+            (_, _, Some(sym)) => sym,
+            _ => unreachable!("a factorisation is split or has the whole symbolic factor"),
+        };
+        let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(rhs.ncols(), par));
         let stack = MemStack::new(&mut mem);
-        let sym = &self.sym.symbolic;
         match (&self.kind, &self.lblt) {
             (FactorKind::Llt, _) => {
                 LltRef::new(sym, &self.values).solve_in_place_with_conj(Conj::No, rhs, par, stack)

@@ -77,7 +77,7 @@ use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
-use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat};
+use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::super::trisolve;
@@ -147,47 +147,95 @@ fn flops_of(s: &SymbolicSupernodalCholesky<usize>) -> f64 {
     flops
 }
 
+/// Elimination tree of `P A Pᵀ` for the lower-triangle pattern of `A` and the inverse
+/// permutation `inv` (new position of each original index): `parent[k]` in the permuted
+/// numbering, `usize::MAX` at a root. Liu's algorithm with path compression (J. W. H. Liu,
+/// "The role of elimination trees in sparse factorization", *SIAM J. Matrix Anal. Appl.* 11
+/// (1990) 134–172, §3.2): for each column `k` in order and each `i < k` of row `k`, climb
+/// from `i` through the compressed ancestors to its root, which becomes a child of `k`.
+/// The pattern must have fewer than 2³² columns.
+pub(super) fn elimination_tree(
+    pat: SymbolicSparseColMatRef<'_, usize>,
+    inv: &[usize],
+) -> Vec<usize> {
+    const NONE: usize = usize::MAX;
+    let n = inv.len();
+    // the strict upper triangle of P A Pᵀ by columns: column max(p, q) holds row min(p, q)
+    let mut ptr = vec![0usize; n + 1];
+    for j in 0..n {
+        let q = inv[j];
+        for &i in &pat.row_idx()[pat.col_range(j)] {
+            let p = inv[i];
+            if p != q {
+                ptr[p.max(q) + 1] += 1;
+            }
+        }
+    }
+    for k in 0..n {
+        ptr[k + 1] += ptr[k];
+    }
+    let mut rows = vec![0u32; ptr[n]];
+    let mut next = ptr.clone();
+    for j in 0..n {
+        let q = inv[j];
+        for &i in &pat.row_idx()[pat.col_range(j)] {
+            let p = inv[i];
+            if p != q {
+                let hi = p.max(q);
+                rows[next[hi]] = p.min(q) as u32;
+                next[hi] += 1;
+            }
+        }
+    }
+    drop(next);
+    let mut parent = vec![NONE; n];
+    let mut ancestor = vec![NONE; n];
+    for k in 0..n {
+        for &i in &rows[ptr[k]..ptr[k + 1]] {
+            let mut r = i as usize;
+            while ancestor[r] != NONE && ancestor[r] != k {
+                let up = ancestor[r];
+                ancestor[r] = k;
+                r = up;
+            }
+            if ancestor[r] == NONE {
+                ancestor[r] = k;
+                parent[r] = k;
+            }
+        }
+    }
+    parent
+}
+
 impl SplitSymbolic {
-    /// Finds the top separator in the supernodal elimination tree of `sym` (the chain of
-    /// supernodes from the root down to the first one with two or more children), groups the
+    /// Finds the top separator in the column elimination tree of `P A Pᵀ` (the chain of
+    /// columns from the root down to the first one with two or more children), groups the
     /// subtrees below it into two halves of balanced size, and builds the halves' symbolic
     /// factors. `None` if there is no balanced split with a separator of at most
-    /// [`MAX_SEPARATOR`] columns.
+    /// [`MAX_SEPARATOR`] columns, numbered last and contiguously.
+    ///
+    /// Only the elimination tree is needed (Liu's algorithm, [`elimination_tree`]), not the
+    /// symbolic factor of the whole `A`: on the 37k cabinet that analysis (faer's supernodal
+    /// symbolic Cholesky) took 0.21 s of the 0.95 s ordering phase, and with the split it was
+    /// used for nothing else.
     pub(super) fn new(
         pattern: &SymbolicSparseColMat<usize>,
         perm_fwd: &[usize],
-        sym: &SymbolicCholesky<usize>,
     ) -> Result<Option<Self>, EigenError> {
         let n = perm_fwd.len();
-        let Some(s) = supernodal(sym) else {
-            return Ok(None);
-        };
-        let ns_super = s.n_supernodes();
-        if ns_super < 3 {
+        if n < 3 || u32::try_from(n).is_err() {
             return Ok(None);
         }
-        let (begin, end) = (s.supernode_begin(), s.supernode_end());
-        let (cpr, nps, rows) = (s.col_ptr_for_row_idx(), s.nnz_per_super(), s.row_idx());
-        let mut col2sn = vec![0usize; n];
-        for sn in 0..ns_super {
-            col2sn[begin[sn]..end[sn]].fill(sn);
+        let mut inv = vec![0usize; n];
+        for (i, &f) in perm_fwd.iter().enumerate() {
+            inv[f] = i;
         }
-        // supernodal elimination tree: parent = supernode of the first off-diagonal row
-        let parent: Vec<usize> = (0..ns_super)
-            .map(|sn| {
-                rows[cpr[sn]..][..nps[sn]]
-                    .iter()
-                    .min()
-                    .map_or(usize::MAX, |&r| col2sn[r])
-            })
-            .collect();
-        let mut n_children = vec![0usize; ns_super];
+        let parent = elimination_tree(pattern.as_ref(), &inv);
+        let mut n_children = vec![0usize; n];
         let mut roots = Vec::new();
-        for (sn, &p) in parent.iter().enumerate() {
+        for (col, &p) in parent.iter().enumerate() {
             if p == usize::MAX {
-                roots.push(sn);
-            } else if p <= sn {
-                return Ok(None); // not a topological order (never for faer's symbolic)
+                roots.push(col);
             } else {
                 n_children[p] += 1;
             }
@@ -198,7 +246,7 @@ impl SplitSymbolic {
         }
         let mut c = roots[0];
         while n_children[c] == 1 {
-            // the single child of c
+            // the single child of c (c − 1 in a postorder)
             let Some(ch) = (0..c).rev().find(|&q| parent[q] == c) else {
                 return Ok(None);
             };
@@ -207,24 +255,32 @@ impl SplitSymbolic {
         if n_children[c] < 2 {
             return Ok(None);
         }
-        let sep_begin = begin[c];
+        let sep_begin = c;
+        // the separator must be the contiguous tail of the order
+        if (sep_begin..n - 1).any(|col| parent[col] != col + 1) {
+            return Ok(None);
+        }
         let ns = n - sep_begin;
         if ns > MAX_SEPARATOR {
             return Ok(None);
         }
-        // every supernode below c descends from one child of c (`top`)
+        // every column below c descends from one child of c (`top`); the parent of a column is
+        // above it (Liu's tree), and below c unless it is c itself (c is the only chain
+        // column with more than one child)
         let mut top = vec![usize::MAX; c];
-        for sn in (0..c).rev() {
-            top[sn] = if parent[sn] == c { sn } else { top[parent[sn]] };
+        for col in (0..c).rev() {
+            let p = parent[col];
+            top[col] = match p.cmp(&c) {
+                std::cmp::Ordering::Equal => col,
+                std::cmp::Ordering::Less => top[p],
+                std::cmp::Ordering::Greater => return Ok(None),
+            };
         }
         let mut size = vec![0usize; c];
-        for sn in 0..c {
-            if top[sn] == usize::MAX {
-                return Ok(None);
-            }
-            size[top[sn]] += end[sn] - begin[sn];
+        for col in 0..c {
+            size[top[col]] += 1;
         }
-        let mut subtrees: Vec<usize> = (0..c).filter(|&sn| parent[sn] == c).collect();
+        let mut subtrees: Vec<usize> = (0..c).filter(|&col| parent[col] == c).collect();
         subtrees.sort_by(|&a, &b| size[b].cmp(&size[a]).then(a.cmp(&b)));
         let mut bin = vec![0u8; c];
         let mut load = [0usize; 2];
@@ -241,14 +297,10 @@ impl SplitSymbolic {
         let mut local = vec![0usize; n];
         let mut pos: [Vec<usize>; 2] = [Vec::with_capacity(load[0]), Vec::with_capacity(load[1])];
         for p in 0..sep_begin {
-            let h = bin[top[col2sn[p]]];
+            let h = bin[top[p]];
             half_of[p] = h;
             local[p] = pos[h as usize].len();
             pos[h as usize].push(p);
-        }
-        let mut inv = vec![0usize; n];
-        for (i, &f) in perm_fwd.iter().enumerate() {
-            inv[f] = i;
         }
         let nh = [pos[0].len(), pos[1].len()];
         let pat = pattern.as_ref();
@@ -347,6 +399,34 @@ impl SplitSymbolic {
     /// `[n₀, n₁, s]`: the halves' own sizes and the separator size.
     pub(super) fn sizes(&self) -> [usize; 3] {
         [self.halves[0].pos.len(), self.halves[1].pos.len(), self.ns]
+    }
+
+    /// `(nnz(L), flops, supernodes)` of the factor as stored: the halves' own columns (their
+    /// supernodal column counts, relaxation zeros included, as faer stores them) and the dense
+    /// lower triangle of the separator; flops `Σ_j c_j²` over the same columns.
+    pub(super) fn factor_counts(&self) -> (usize, f64, usize) {
+        let s = self.ns;
+        let mut nnz = s * (s + 1) / 2;
+        let mut flops: f64 = (1..=s).map(|c| (c * c) as f64).sum();
+        let mut supernodes = usize::from(s > 0);
+        for half in &self.halves {
+            let sn = half.sn();
+            let nh = half.pos.len();
+            let (begin, end, pat) = (sn.supernode_begin(), sn.supernode_end(), sn.nnz_per_super());
+            for k in 0..sn.n_supernodes() {
+                if begin[k] >= nh {
+                    break;
+                }
+                supernodes += 1;
+                let nr = end[k] - begin[k] + pat[k];
+                for jl in 0..(end[k].min(nh) - begin[k]) {
+                    let c = nr - jl;
+                    nnz += c;
+                    flops += (c * c) as f64;
+                }
+            }
+        }
+        (nnz, flops, supernodes)
     }
 
     /// Flop counts `Σ c_j²` of the two halves' sparse factors and of the dense `s³/3`.
@@ -1073,6 +1153,75 @@ impl SplitSymbolic {
             for i in 0..ns {
                 rhs[(perm_fwd[off + i], j)] = xs[(i, j)];
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::elimination_tree;
+    use faer::sparse::{Pair, SymbolicSparseColMat};
+
+    /// `parent[k] = min{i > k : L[i, k] ≠ 0}` from a dense symbolic elimination of the
+    /// permuted pattern (fill by the rule "eliminating k joins its higher neighbours").
+    fn reference(n: usize, edges: &[(usize, usize)], inv: &[usize]) -> Vec<usize> {
+        let mut adj = vec![vec![false; n]; n];
+        for &(i, j) in edges {
+            let (p, q) = (inv[i], inv[j]);
+            adj[p][q] = true;
+            adj[q][p] = true;
+        }
+        let mut parent = vec![usize::MAX; n];
+        for k in 0..n {
+            let higher: Vec<usize> = (k + 1..n).filter(|&i| adj[i][k]).collect();
+            parent[k] = higher.first().copied().unwrap_or(usize::MAX);
+            for &a in &higher {
+                for &b in &higher {
+                    adj[a][b] = true;
+                }
+            }
+        }
+        parent
+    }
+
+    #[test]
+    fn elimination_tree_matches_symbolic_elimination() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = |m: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % m as u64) as usize
+        };
+        for trial in 0..40 {
+            let n = 5 + next(60);
+            let mut edges = Vec::new();
+            for j in 0..n {
+                edges.push((j, j));
+                for _ in 0..next(4) {
+                    let i = next(n);
+                    edges.push((i.max(j), i.min(j)));
+                }
+            }
+            edges.sort_unstable();
+            edges.dedup();
+            let pairs: Vec<Pair<usize, usize>> =
+                edges.iter().map(|&(i, j)| Pair::new(i, j)).collect();
+            let (pattern, _) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).unwrap();
+            // a random permutation (Fisher–Yates)
+            let mut fwd: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                fwd.swap(i, next(i + 1));
+            }
+            let mut inv = vec![0; n];
+            for (i, &f) in fwd.iter().enumerate() {
+                inv[f] = i;
+            }
+            assert_eq!(
+                elimination_tree(pattern.as_ref(), &inv),
+                reference(n, &edges, &inv),
+                "trial {trial}, n = {n}"
+            );
         }
     }
 }
