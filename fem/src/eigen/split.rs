@@ -116,6 +116,20 @@ struct HalfSymbolic {
     spare: std::sync::Mutex<Vec<f64>>,
 }
 
+/// One chunk's entries of a half: local (row, col) pairs and their indices into `A`'s values.
+type HalfEntries<'a> = (&'a [Pair<usize, usize>], &'a [usize]);
+
+/// The entries of one column chunk of `A`, sorted to the halves (see [`SplitSymbolic::new`]).
+#[derive(Default)]
+struct ChunkEntries {
+    /// Per half: (row, col) local to `B_h`, lower triangle.
+    pairs: [Vec<Pair<usize, usize>>; 2],
+    /// Per half: the index of each pair's entry in `A`'s values.
+    src: [Vec<usize>; 2],
+    /// Entries of `A_SS`: (index into `A`'s values, row, col), separator-local, row ≥ col.
+    ass: Vec<(usize, usize, usize)>,
+}
+
 /// Symbolic split of `A` at its top separator.
 #[derive(Debug)]
 pub(super) struct SplitSymbolic {
@@ -304,20 +318,42 @@ impl SplitSymbolic {
         }
         let nh = [pos[0].len(), pos[1].len()];
         let pat = pattern.as_ref();
-        // S_h: the separator nodes coupled to half h (no other row of U_h is non-zero)
-        let mut coupled = [vec![false; ns], vec![false; ns]];
-        for j in 0..n {
-            for &i in &pat.row_idx()[pat.col_range(j)] {
-                let (p, q) = (inv[i], inv[j]);
-                match (half_of[p], half_of[q]) {
-                    (2, 2) => {}
-                    (2, h) => coupled[h as usize][p - sep_begin] = true,
-                    (h, 2) => coupled[h as usize][q - sep_begin] = true,
-                    (a, b) if a != b => return Ok(None), // the halves are coupled
-                    _ => {}
+        // the column range cut in two at about half the stored entries: the two scans below
+        // run on both cores (0.19 s on one for the 37k cabinet's 6.1 M entries)
+        let total = pat.compute_nnz();
+        let mid = (0..n)
+            .find(|&j| pat.col_range(j).start * 2 >= total)
+            .unwrap_or(n);
+        let chunks = [(0, mid), (mid, n)];
+        // S_h: the separator nodes coupled to half h (no other row of U_h is non-zero);
+        // `None` if the halves are coupled
+        let couplings = |(c0, c1): (usize, usize)| -> Option<[Vec<bool>; 2]> {
+            let mut coupled = [vec![false; ns], vec![false; ns]];
+            for j in c0..c1 {
+                for &i in &pat.row_idx()[pat.col_range(j)] {
+                    let (p, q) = (inv[i], inv[j]);
+                    match (half_of[p], half_of[q]) {
+                        (2, 2) => {}
+                        (2, h) => coupled[h as usize][p - sep_begin] = true,
+                        (h, 2) => coupled[h as usize][q - sep_begin] = true,
+                        (a, b) if a != b => return None,
+                        _ => {}
+                    }
                 }
             }
-        }
+            Some(coupled)
+        };
+        let (c0, c1) = rayon::join(|| couplings(chunks[0]), || couplings(chunks[1]));
+        let (Some(coupled), Some(c1)) = (c0, c1) else {
+            return Ok(None); // the halves are coupled
+        };
+        let coupled: [Vec<bool>; 2] = std::array::from_fn(|h| {
+            coupled[h]
+                .iter()
+                .zip(&c1[h])
+                .map(|(a, b)| *a || *b)
+                .collect()
+        });
         let mut sloc = [vec![usize::MAX; ns], vec![usize::MAX; ns]];
         let mut sep: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
         for h in 0..2 {
@@ -328,47 +364,55 @@ impl SplitSymbolic {
                 }
             }
         }
-        let mut pairs: [Vec<Pair<usize, usize>>; 2] = [Vec::new(), Vec::new()];
-        let mut src: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
-        let mut ass = Vec::new();
-        for j in 0..n {
-            for e in pat.col_range(j) {
-                let i = pat.row_idx()[e];
-                let (p, q) = (inv[i], inv[j]);
-                let (hp, hq) = (half_of[p], half_of[q]);
-                if (hp, hq) == (2, 2) {
-                    let (a, b) = (p - sep_begin, q - sep_begin);
-                    ass.push((e, a.max(b), a.min(b)));
-                    for h in 0..2 {
-                        let (la, lb) = (sloc[h][a], sloc[h][b]);
-                        if la != usize::MAX && lb != usize::MAX {
-                            pairs[h].push(Pair::new(la.max(lb), la.min(lb)));
-                            src[h].push(e);
+        // each stored entry of A goes to the half that holds it (both halves for an entry of
+        // A_SS coupled to both), as a pair of local indices and the entry's index in A
+        let entries_of = |(c0, c1): (usize, usize)| -> ChunkEntries {
+            let mut out = ChunkEntries::default();
+            for j in c0..c1 {
+                for e in pat.col_range(j) {
+                    let i = pat.row_idx()[e];
+                    let (p, q) = (inv[i], inv[j]);
+                    let (hp, hq) = (half_of[p], half_of[q]);
+                    if (hp, hq) == (2, 2) {
+                        let (a, b) = (p - sep_begin, q - sep_begin);
+                        out.ass.push((e, a.max(b), a.min(b)));
+                        for (h, sl) in sloc.iter().enumerate() {
+                            let (la, lb) = (sl[a], sl[b]);
+                            if la != usize::MAX && lb != usize::MAX {
+                                out.pairs[h].push(Pair::new(la.max(lb), la.min(lb)));
+                                out.src[h].push(e);
+                            }
                         }
+                    } else {
+                        let h = if hp == 2 { hq } else { hp } as usize;
+                        let loc = |p: usize, hp: u8| {
+                            if hp == 2 {
+                                sloc[h][p - sep_begin]
+                            } else {
+                                local[p]
+                            }
+                        };
+                        let (lp, lq) = (loc(p, hp), loc(q, hq));
+                        out.pairs[h].push(Pair::new(lp.max(lq), lp.min(lq)));
+                        out.src[h].push(e);
                     }
-                } else {
-                    let h = if hp == 2 { hq } else { hp } as usize;
-                    let loc = |p: usize, hp: u8| {
-                        if hp == 2 {
-                            sloc[h][p - sep_begin]
-                        } else {
-                            local[p]
-                        }
-                    };
-                    let (lp, lq) = (loc(p, hp), loc(q, hq));
-                    pairs[h].push(Pair::new(lp.max(lq), lp.min(lq)));
-                    src[h].push(e);
                 }
             }
-        }
+            out
+        };
+        let (e0, e1) = rayon::join(|| entries_of(chunks[0]), || entries_of(chunks[1]));
+        let mut ass = e0.ass;
+        ass.extend_from_slice(&e1.ass);
         let [pos0, pos1] = pos;
-        let [pairs0, pairs1] = pairs;
-        let [src0, src1] = src;
         let [sep0, sep1] = sep;
-        let (h0, h1) = rayon::join(
-            || HalfSymbolic::new(pos0, sep0, pairs0, src0),
-            || HalfSymbolic::new(pos1, sep1, pairs1, src1),
-        );
+        let half = |h: usize, pos, sep| {
+            let parts = [
+                (&e0.pairs[h][..], &e0.src[h][..]),
+                (&e1.pairs[h][..], &e1.src[h][..]),
+            ];
+            HalfSymbolic::new(pos, sep, parts)
+        };
+        let (h0, h1) = rayon::join(|| half(0, pos0, sep0), || half(1, pos1, sep1));
         Ok(Some(Self {
             n,
             ns,
@@ -437,19 +481,20 @@ impl SplitSymbolic {
 }
 
 impl HalfSymbolic {
+    /// The half's pattern from its entries (local pairs and their indices into `A`'s values,
+    /// in parts: one per scanned column chunk), its symbolic factor and refill map.
     fn new(
         pos: Vec<usize>,
         sep: Vec<usize>,
-        pairs: Vec<Pair<usize, usize>>,
-        src: Vec<usize>,
+        parts: [HalfEntries<'_>; 2],
     ) -> Result<Self, EigenError> {
         let ns = sep.len();
         let m = pos.len() + ns;
         // the pattern by a counting sort over the columns, each column's rows then sorted
         // with their sources: `gather[p]` is the index into `A`'s values of stored entry `p`
-        let nnz = pairs.len();
+        let nnz = parts.iter().map(|(pairs, _)| pairs.len()).sum();
         let mut col_ptr = vec![0usize; m + 1];
-        for p in &pairs {
+        for p in parts.iter().flat_map(|(pairs, _)| pairs.iter()) {
             col_ptr[p.col + 1] += 1;
         }
         for c in 0..m {
@@ -457,9 +502,11 @@ impl HalfSymbolic {
         }
         let mut entries = vec![(0usize, 0usize); nnz];
         let mut next = col_ptr.clone();
-        for (p, &e) in pairs.iter().zip(&src) {
-            entries[next[p.col]] = (p.row, e);
-            next[p.col] += 1;
+        for (pairs, src) in parts {
+            for (p, &e) in pairs.iter().zip(src) {
+                entries[next[p.col]] = (p.row, e);
+                next[p.col] += 1;
+            }
         }
         drop(next);
         for c in 0..m {
