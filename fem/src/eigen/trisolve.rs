@@ -19,8 +19,11 @@
 //!   solved in a workspace `w` (`nr × k`, in cache), then the rows below are updated (forward)
 //!   or dotted (backward) by two kernels that load each panel element once for two right-hand
 //!   sides, over row blocks of 256 rows that stay in the first-level cache for all `k`.
-//! - The kernels use AVX2 with FMA when the processor has them (runtime detection; a
-//!   portable loop otherwise, tested against them).
+//! - The kernels use AVX-512F, else AVX2 with FMA, when the processor has them (runtime
+//!   detection, [`kernel::Isa`]; a portable loop otherwise; each set tested against it). On
+//!   this host AVX-512 took the isolated 6-column solve from 93–101 to 85–99 ms (four
+//!   interleaved pairs) and the Lanczos solves of the 37k cabinet from 1.54–1.93 to
+//!   1.44–1.70 s (four pairs): the solves are mostly bound by streaming the factor.
 //! - Above 12 right-hand sides the arithmetic dominates and panels of 16 or more columns go to
 //!   faer's packed kernels instead ([`use_dense_kernels`]).
 //!
@@ -344,26 +347,70 @@ pub(super) mod kernel {
     /// Rows per block: 4 columns × 256 rows × 8 bytes = 8 KB of panel stay in L1.
     pub(super) const ROWS: usize = 256;
 
-    fn avx2() -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
+    /// The instruction sets the kernels are compiled for, chosen at run time (ordered by
+    /// width: a processor with one has the narrower ones).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+    pub(in crate::eigen) enum Isa {
+        /// Plain loops (any processor).
+        Portable,
+        /// 256-bit AVX2 with FMA.
+        Avx2,
+        /// 512-bit AVX-512F (with AVX2 and FMA for the row remainders). On this host's Xeon
+        /// it took the 6-column split solve of the 37k cabinet from 113–117 to 86–89 ms
+        /// (`eigen_bench --factor-only --split --solve-only --repeat 7`, two interleaved pairs).
+        Avx512,
+    }
+
+    impl Isa {
+        /// The widest set this processor has.
+        pub(in crate::eigen) fn best() -> Self {
+            #[cfg(target_arch = "x86_64")]
+            {
+                use std::arch::is_x86_feature_detected as has;
+                if has!("avx2") && has!("fma") {
+                    return if has!("avx512f") {
+                        Isa::Avx512
+                    } else {
+                        Isa::Avx2
+                    };
+                }
+            }
+            Isa::Portable
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        false
+
+        /// Every set this processor can run (for the tests).
+        #[cfg(test)]
+        pub(in crate::eigen) fn available() -> Vec<Self> {
+            let all = [Isa::Portable, Isa::Avx2, Isa::Avx512];
+            all.into_iter().filter(|&i| i <= Isa::best()).collect()
+        }
     }
 
     /// `w[j·ld + s + r] −= Σ_a l[a][r] · coef[a·k + j]` for `r < l[0].len()`, `j < k`.
     pub(super) fn update(l: &[&[f64]], coef: &[f64], k: usize, w: &mut [f64], ld: usize, s: usize) {
+        update_on(Isa::best(), l, coef, k, w, ld, s);
+    }
+
+    /// [`update`] with the kernels of `isa` (which the processor must have, else portable).
+    pub(super) fn update_on(
+        isa: Isa,
+        l: &[&[f64]],
+        coef: &[f64],
+        k: usize,
+        w: &mut [f64],
+        ld: usize,
+        s: usize,
+    ) {
         let m = l[0].len();
         assert!(l.iter().all(|x| x.len() == m) && coef.len() >= l.len() * k && l.len() <= 4);
         assert!(k == 0 || w.len() >= (k - 1) * ld + s + m);
         #[cfg(target_arch = "x86_64")]
-        if avx2() {
-            // SAFETY: the processor supports AVX2 and FMA (checked at run time); the lengths
-            // the kernel relies on are asserted above.
-            return unsafe { avx2::update(l, coef, k, w, ld, s) };
+        match isa.min(Isa::best()) {
+            // SAFETY: the processor has the instruction set (`Isa::best`); the lengths the
+            // kernels rely on are asserted above.
+            Isa::Avx512 => return unsafe { avx512::update(l, coef, k, w, ld, s) },
+            Isa::Avx2 => return unsafe { avx2::update(l, coef, k, w, ld, s) },
+            Isa::Portable => {}
         }
         update_portable(l, coef, k, w, ld, s);
     }
@@ -395,13 +442,28 @@ pub(super) mod kernel {
 
     /// `d[a·k + j] += Σ_r l[a][r] · w[j·ld + s + r]` for every column `a` and `j < k`.
     pub(super) fn dots(l: &[&[f64]], w: &[f64], ld: usize, k: usize, s: usize, d: &mut [f64]) {
+        dots_on(Isa::best(), l, w, ld, k, s, d);
+    }
+
+    /// [`dots`] with the kernels of `isa`.
+    pub(super) fn dots_on(
+        isa: Isa,
+        l: &[&[f64]],
+        w: &[f64],
+        ld: usize,
+        k: usize,
+        s: usize,
+        d: &mut [f64],
+    ) {
         let m = l[0].len();
         assert!(l.iter().all(|x| x.len() == m) && d.len() >= l.len() * k && l.len() <= 4);
         assert!(k == 0 || w.len() >= (k - 1) * ld + s + m);
         #[cfg(target_arch = "x86_64")]
-        if avx2() {
-            // SAFETY: as in `update`.
-            return unsafe { avx2::dots(l, w, ld, k, s, d) };
+        match isa.min(Isa::best()) {
+            // SAFETY: as in `update_on`.
+            Isa::Avx512 => return unsafe { avx512::dots(l, w, ld, k, s, d) },
+            Isa::Avx2 => return unsafe { avx2::dots(l, w, ld, k, s, d) },
+            Isa::Portable => {}
         }
         dots_portable(l, w, ld, k, s, d);
     }
@@ -430,14 +492,26 @@ pub(super) mod kernel {
     /// `x_j[r] −= Σ_a l[a][r] · coef[a·k + j]` for the `k = x.len()` columns `x_j`, each as
     /// long as `l[a]` (the products of [`crate::eigen::tall`] over a row chunk).
     pub(in crate::eigen) fn update_cols(l: &[&[f64]], coef: &[f64], x: &mut [&mut [f64]]) {
+        update_cols_on(Isa::best(), l, coef, x);
+    }
+
+    /// [`update_cols`] with the kernels of `isa`.
+    pub(in crate::eigen) fn update_cols_on(
+        isa: Isa,
+        l: &[&[f64]],
+        coef: &[f64],
+        x: &mut [&mut [f64]],
+    ) {
         let m = l[0].len();
         let k = x.len();
         assert!(l.iter().all(|c| c.len() == m) && !l.is_empty() && l.len() <= 4);
         assert!(x.iter().all(|c| c.len() == m) && coef.len() >= l.len() * k);
         #[cfg(target_arch = "x86_64")]
-        if avx2() {
-            // SAFETY: the processor supports AVX2 and FMA; the lengths are asserted above.
-            return unsafe { avx2::update_cols(l, coef, x) };
+        match isa.min(Isa::best()) {
+            // SAFETY: the processor has the instruction set; the lengths are asserted above.
+            Isa::Avx512 => return unsafe { avx512::update_cols(l, coef, x) },
+            Isa::Avx2 => return unsafe { avx2::update_cols(l, coef, x) },
+            Isa::Portable => {}
         }
         update_cols_portable(l, coef, x);
     }
@@ -456,14 +530,21 @@ pub(super) mod kernel {
 
     /// `d[a·k + j] += l[a] · t_j` for the `k = t.len()` columns `t_j`.
     pub(in crate::eigen) fn dots_cols(l: &[&[f64]], t: &[&[f64]], d: &mut [f64]) {
+        dots_cols_on(Isa::best(), l, t, d);
+    }
+
+    /// [`dots_cols`] with the kernels of `isa`.
+    pub(in crate::eigen) fn dots_cols_on(isa: Isa, l: &[&[f64]], t: &[&[f64]], d: &mut [f64]) {
         let m = l[0].len();
         let k = t.len();
         assert!(l.iter().all(|c| c.len() == m) && !l.is_empty() && l.len() <= 4);
         assert!(t.iter().all(|c| c.len() == m) && d.len() >= l.len() * k);
         #[cfg(target_arch = "x86_64")]
-        if avx2() {
-            // SAFETY: as in `update_cols`.
-            return unsafe { avx2::dots_cols(l, t, d) };
+        match isa.min(Isa::best()) {
+            // SAFETY: as in `update_cols_on`.
+            Isa::Avx512 => return unsafe { avx512::dots_cols(l, t, d) },
+            Isa::Avx2 => return unsafe { avx2::dots_cols(l, t, d) },
+            Isa::Portable => {}
         }
         dots_cols_portable(l, t, d);
     }
@@ -478,246 +559,308 @@ pub(super) mod kernel {
         }
     }
 
+    /// The SIMD kernels, compiled once per instruction set: `$wide` adds a main loop over
+    /// 8 rows in 512-bit registers before the 4-row AVX2 loop and the scalar remainder.
     #[cfg(target_arch = "x86_64")]
-    mod avx2 {
-        //! Two right-hand sides per sweep over a row block: the four panel columns are loaded
-        //! once for both (one sweep per right-hand side was bound by the load ports, 5 loads
-        //! per 4 FMAs: 0.11 ns per element and right-hand side in cache).
-        use super::ROWS;
-        use std::arch::x86_64::*;
+    macro_rules! simd_kernels {
+        ($name:ident, $features:literal, $wide:literal) => {
+            mod $name {
+                // Two right-hand sides per sweep over a row block: the four panel columns are loaded
+                // once for both (one sweep per right-hand side was bound by the load ports, 5 loads
+                // per 4 FMAs: 0.11 ns per element and right-hand side in cache).
+                use super::ROWS;
+                use std::arch::x86_64::*;
 
-        /// `x[r] −= Σ_a l_a[r] c_a` for `J` right-hand sides `x_j = w + off_j`, rows `r0..r1`.
-        ///
-        /// # Safety
-        /// AVX2 and FMA; `lp[a] + r` and `xs[j] + r` valid for `r < r1`.
-        #[target_feature(enable = "avx2,fma")]
-        #[inline]
-        unsafe fn update_rows<const J: usize>(
-            lp: &[*const f64; 4],
-            q: usize,
-            c: &[[f64; 4]; J],
-            xs: [*mut f64; J],
-            r0: usize,
-            r1: usize,
-        ) {
-            let r4 = r0 + (r1 - r0) / 4 * 4;
-            let cv: [[__m256d; 4]; J] = std::array::from_fn(|j| c[j].map(|v| _mm256_set1_pd(v)));
-            // SAFETY: the caller guarantees the ranges.
-            unsafe {
-                let mut r = r0;
-                while r < r4 {
-                    let l: [__m256d; 4] = std::array::from_fn(|a| _mm256_loadu_pd(lp[a].add(r)));
-                    for j in 0..J {
-                        let mut x = _mm256_loadu_pd(xs[j].add(r));
-                        for a in 0..4 {
-                            // c = 0 for the padding columns a ≥ q (their pointers repeat a
-                            // real column): adds −0·l, exact
-                            x = _mm256_fnmadd_pd(l[a], cv[j][a], x);
-                        }
-                        _mm256_storeu_pd(xs[j].add(r), x);
-                    }
-                    r += 4;
-                }
-                while r < r1 {
-                    for j in 0..J {
-                        let mut x = *xs[j].add(r);
-                        for a in 0..q {
-                            x = (-*lp[a].add(r)).mul_add(c[j][a], x);
-                        }
-                        *xs[j].add(r) = x;
-                    }
-                    r += 1;
-                }
-            }
-        }
-
-        /// See [`super::update`].
-        ///
-        /// # Safety
-        /// AVX2 and FMA; the lengths asserted by [`super::update`].
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn update(
-            l: &[&[f64]],
-            coef: &[f64],
-            k: usize,
-            w: &mut [f64],
-            ld: usize,
-            s: usize,
-        ) {
-            let m = l[0].len();
-            let q = l.len();
-            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
-            let c = |j: usize| -> [f64; 4] {
-                std::array::from_fn(|a| if a < q { coef[a * k + j] } else { 0.0 })
-            };
-            let wp = w.as_mut_ptr();
-            for r0 in (0..m).step_by(ROWS) {
-                let r1 = (r0 + ROWS).min(m);
-                let mut j = 0;
-                // SAFETY: rows r0..r1 < m of every column; j·ld + s + r < w.len() (asserted
-                // by the caller).
-                unsafe {
-                    while j + 2 <= k {
-                        let xs = [wp.add(j * ld + s), wp.add((j + 1) * ld + s)];
-                        update_rows::<2>(&lp, q, &[c(j), c(j + 1)], xs, r0, r1);
-                        j += 2;
-                    }
-                    if j < k {
-                        update_rows::<1>(&lp, q, &[c(j)], [wp.add(j * ld + s)], r0, r1);
-                    }
-                }
-            }
-        }
-
-        /// `d[a][j] += Σ_r l_a[r] t_j[r]` for `J` right-hand sides `t_j`, rows `r0..r1`.
-        ///
-        /// # Safety
-        /// AVX2 and FMA; `lp[a] + r` and `ts[j] + r` valid for `r < r1`.
-        #[target_feature(enable = "avx2,fma")]
-        #[inline]
-        unsafe fn dots_rows<const J: usize>(
-            lp: &[*const f64; 4],
-            ts: [*const f64; J],
-            r0: usize,
-            r1: usize,
-        ) -> [[f64; 4]; J] {
-            let r4 = r0 + (r1 - r0) / 4 * 4;
-            let mut acc = [[_mm256_setzero_pd(); 4]; J];
-            let mut out = [[0.0f64; 4]; J];
-            // SAFETY: the caller guarantees the ranges.
-            unsafe {
-                let mut r = r0;
-                while r < r4 {
-                    let l: [__m256d; 4] = std::array::from_fn(|a| _mm256_loadu_pd(lp[a].add(r)));
-                    for j in 0..J {
-                        let t = _mm256_loadu_pd(ts[j].add(r));
-                        for a in 0..4 {
-                            acc[j][a] = _mm256_fmadd_pd(l[a], t, acc[j][a]);
-                        }
-                    }
-                    r += 4;
-                }
-                for j in 0..J {
-                    for a in 0..4 {
-                        let mut lanes = [0.0f64; 4];
-                        _mm256_storeu_pd(lanes.as_mut_ptr(), acc[j][a]);
-                        let mut sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
-                        for rr in r4..r1 {
-                            sum = (*lp[a].add(rr)).mul_add(*ts[j].add(rr), sum);
-                        }
-                        out[j][a] = sum;
-                    }
-                }
-            }
-            out
-        }
-
-        /// See [`super::update_cols`].
-        ///
-        /// # Safety
-        /// AVX2 and FMA; the lengths asserted by [`super::update_cols`].
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn update_cols(l: &[&[f64]], coef: &[f64], x: &mut [&mut [f64]]) {
-            let m = l[0].len();
-            let q = l.len();
-            let k = x.len();
-            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
-            let c = |j: usize| -> [f64; 4] {
-                std::array::from_fn(|a| if a < q { coef[a * k + j] } else { 0.0 })
-            };
-            let xp: Vec<*mut f64> = x.iter_mut().map(|c| c.as_mut_ptr()).collect();
-            for r0 in (0..m).step_by(ROWS) {
-                let r1 = (r0 + ROWS).min(m);
-                let mut j = 0;
-                // SAFETY: rows r0..r1 < m of every column (asserted by the caller).
-                unsafe {
-                    while j + 2 <= k {
-                        update_rows::<2>(&lp, q, &[c(j), c(j + 1)], [xp[j], xp[j + 1]], r0, r1);
-                        j += 2;
-                    }
-                    if j < k {
-                        update_rows::<1>(&lp, q, &[c(j)], [xp[j]], r0, r1);
-                    }
-                }
-            }
-        }
-
-        /// See [`super::dots_cols`].
-        ///
-        /// # Safety
-        /// AVX2 and FMA; the lengths asserted by [`super::dots_cols`].
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn dots_cols(l: &[&[f64]], t: &[&[f64]], d: &mut [f64]) {
-            let m = l[0].len();
-            let q = l.len();
-            let k = t.len();
-            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
-            for r0 in (0..m).step_by(ROWS) {
-                let r1 = (r0 + ROWS).min(m);
-                let mut j = 0;
-                // SAFETY: as in `update_cols`.
-                unsafe {
-                    while j + 2 <= k {
-                        let o = dots_rows::<2>(&lp, [t[j].as_ptr(), t[j + 1].as_ptr()], r0, r1);
-                        for (jj, oj) in o.iter().enumerate() {
-                            for a in 0..q {
-                                d[a * k + j + jj] += oj[a];
+                /// `x[r] −= Σ_a l_a[r] c_a` for `J` right-hand sides `x_j = w + off_j`, rows `r0..r1`.
+                ///
+                /// # Safety
+                /// AVX2 and FMA; `lp[a] + r` and `xs[j] + r` valid for `r < r1`.
+                #[target_feature(enable = $features)]
+                #[inline]
+                unsafe fn update_rows<const J: usize>(
+                    lp: &[*const f64; 4],
+                    q: usize,
+                    c: &[[f64; 4]; J],
+                    xs: [*mut f64; J],
+                    r0: usize,
+                    r1: usize,
+                ) {
+                    let r4 = r0 + (r1 - r0) / 4 * 4;
+                    let cv: [[__m256d; 4]; J] =
+                        std::array::from_fn(|j| c[j].map(|v| _mm256_set1_pd(v)));
+                    // SAFETY: the caller guarantees the ranges.
+                    unsafe {
+                        let mut r = r0;
+                        if $wide {
+                            let r8 = r0 + (r1 - r0) / 8 * 8;
+                            let cw: [[__m512d; 4]; J] =
+                                std::array::from_fn(|j| c[j].map(|v| _mm512_set1_pd(v)));
+                            while r < r8 {
+                                let l: [__m512d; 4] =
+                                    std::array::from_fn(|a| _mm512_loadu_pd(lp[a].add(r)));
+                                for j in 0..J {
+                                    let mut x = _mm512_loadu_pd(xs[j].add(r));
+                                    for a in 0..4 {
+                                        x = _mm512_fnmadd_pd(l[a], cw[j][a], x);
+                                    }
+                                    _mm512_storeu_pd(xs[j].add(r), x);
+                                }
+                                r += 8;
                             }
                         }
-                        j += 2;
-                    }
-                    if j < k {
-                        let o = dots_rows::<1>(&lp, [t[j].as_ptr()], r0, r1);
-                        for a in 0..q {
-                            d[a * k + j] += o[0][a];
+                        while r < r4 {
+                            let l: [__m256d; 4] =
+                                std::array::from_fn(|a| _mm256_loadu_pd(lp[a].add(r)));
+                            for j in 0..J {
+                                let mut x = _mm256_loadu_pd(xs[j].add(r));
+                                for a in 0..4 {
+                                    // c = 0 for the padding columns a ≥ q (their pointers repeat a
+                                    // real column): adds −0·l, exact
+                                    x = _mm256_fnmadd_pd(l[a], cv[j][a], x);
+                                }
+                                _mm256_storeu_pd(xs[j].add(r), x);
+                            }
+                            r += 4;
+                        }
+                        while r < r1 {
+                            for j in 0..J {
+                                let mut x = *xs[j].add(r);
+                                for a in 0..q {
+                                    x = (-*lp[a].add(r)).mul_add(c[j][a], x);
+                                }
+                                *xs[j].add(r) = x;
+                            }
+                            r += 1;
                         }
                     }
                 }
-            }
-        }
 
-        /// See [`super::dots`].
-        ///
-        /// # Safety
-        /// AVX2 and FMA; the lengths asserted by [`super::dots`].
-        #[target_feature(enable = "avx2,fma")]
-        pub(super) unsafe fn dots(
-            l: &[&[f64]],
-            w: &[f64],
-            ld: usize,
-            k: usize,
-            s: usize,
-            d: &mut [f64],
-        ) {
-            let m = l[0].len();
-            let q = l.len();
-            let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
-            let wp = w.as_ptr();
-            for r0 in (0..m).step_by(ROWS) {
-                let r1 = (r0 + ROWS).min(m);
-                let mut j = 0;
-                // SAFETY: as in `update`.
-                unsafe {
-                    while j + 2 <= k {
-                        let ts = [wp.add(j * ld + s), wp.add((j + 1) * ld + s)];
-                        let o = dots_rows::<2>(&lp, ts, r0, r1);
-                        for (jj, oj) in o.iter().enumerate() {
-                            for a in 0..q {
-                                d[a * k + j + jj] += oj[a];
+                /// See [`super::update`].
+                ///
+                /// # Safety
+                /// AVX2 and FMA; the lengths asserted by [`super::update`].
+                #[target_feature(enable = $features)]
+                pub(super) unsafe fn update(
+                    l: &[&[f64]],
+                    coef: &[f64],
+                    k: usize,
+                    w: &mut [f64],
+                    ld: usize,
+                    s: usize,
+                ) {
+                    let m = l[0].len();
+                    let q = l.len();
+                    let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+                    let c = |j: usize| -> [f64; 4] {
+                        std::array::from_fn(|a| if a < q { coef[a * k + j] } else { 0.0 })
+                    };
+                    let wp = w.as_mut_ptr();
+                    for r0 in (0..m).step_by(ROWS) {
+                        let r1 = (r0 + ROWS).min(m);
+                        let mut j = 0;
+                        // SAFETY: rows r0..r1 < m of every column; j·ld + s + r < w.len() (asserted
+                        // by the caller).
+                        unsafe {
+                            while j + 2 <= k {
+                                let xs = [wp.add(j * ld + s), wp.add((j + 1) * ld + s)];
+                                update_rows::<2>(&lp, q, &[c(j), c(j + 1)], xs, r0, r1);
+                                j += 2;
+                            }
+                            if j < k {
+                                update_rows::<1>(&lp, q, &[c(j)], [wp.add(j * ld + s)], r0, r1);
                             }
                         }
-                        j += 2;
                     }
-                    if j < k {
-                        let o = dots_rows::<1>(&lp, [wp.add(j * ld + s)], r0, r1);
-                        for a in 0..q {
-                            d[a * k + j] += o[0][a];
+                }
+
+                /// `d[a][j] += Σ_r l_a[r] t_j[r]` for `J` right-hand sides `t_j`, rows `r0..r1`.
+                ///
+                /// # Safety
+                /// AVX2 and FMA; `lp[a] + r` and `ts[j] + r` valid for `r < r1`.
+                #[target_feature(enable = $features)]
+                #[inline]
+                unsafe fn dots_rows<const J: usize>(
+                    lp: &[*const f64; 4],
+                    ts: [*const f64; J],
+                    r0: usize,
+                    r1: usize,
+                ) -> [[f64; 4]; J] {
+                    let r4 = r0 + (r1 - r0) / 4 * 4;
+                    let mut acc = [[_mm256_setzero_pd(); 4]; J];
+                    let mut out = [[0.0f64; 4]; J];
+                    // SAFETY: the caller guarantees the ranges.
+                    unsafe {
+                        let mut r = r0;
+                        if $wide {
+                            let r8 = r0 + (r1 - r0) / 8 * 8;
+                            let mut wide = [[_mm512_setzero_pd(); 4]; J];
+                            while r < r8 {
+                                let l: [__m512d; 4] =
+                                    std::array::from_fn(|a| _mm512_loadu_pd(lp[a].add(r)));
+                                for j in 0..J {
+                                    let t = _mm512_loadu_pd(ts[j].add(r));
+                                    for a in 0..4 {
+                                        wide[j][a] = _mm512_fmadd_pd(l[a], t, wide[j][a]);
+                                    }
+                                }
+                                r += 8;
+                            }
+                            // fold the two 256-bit halves into the narrow accumulators
+                            for j in 0..J {
+                                for a in 0..4 {
+                                    let lo = _mm512_castpd512_pd256(wide[j][a]);
+                                    let hi = _mm512_extractf64x4_pd::<1>(wide[j][a]);
+                                    acc[j][a] = _mm256_add_pd(lo, hi);
+                                }
+                            }
+                        }
+                        while r < r4 {
+                            let l: [__m256d; 4] =
+                                std::array::from_fn(|a| _mm256_loadu_pd(lp[a].add(r)));
+                            for j in 0..J {
+                                let t = _mm256_loadu_pd(ts[j].add(r));
+                                for a in 0..4 {
+                                    acc[j][a] = _mm256_fmadd_pd(l[a], t, acc[j][a]);
+                                }
+                            }
+                            r += 4;
+                        }
+                        for j in 0..J {
+                            for a in 0..4 {
+                                let mut lanes = [0.0f64; 4];
+                                _mm256_storeu_pd(lanes.as_mut_ptr(), acc[j][a]);
+                                let mut sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+                                for rr in r4..r1 {
+                                    sum = (*lp[a].add(rr)).mul_add(*ts[j].add(rr), sum);
+                                }
+                                out[j][a] = sum;
+                            }
+                        }
+                    }
+                    out
+                }
+
+                /// See [`super::update_cols`].
+                ///
+                /// # Safety
+                /// AVX2 and FMA; the lengths asserted by [`super::update_cols`].
+                #[target_feature(enable = $features)]
+                pub(super) unsafe fn update_cols(l: &[&[f64]], coef: &[f64], x: &mut [&mut [f64]]) {
+                    let m = l[0].len();
+                    let q = l.len();
+                    let k = x.len();
+                    let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+                    let c = |j: usize| -> [f64; 4] {
+                        std::array::from_fn(|a| if a < q { coef[a * k + j] } else { 0.0 })
+                    };
+                    let xp: Vec<*mut f64> = x.iter_mut().map(|c| c.as_mut_ptr()).collect();
+                    for r0 in (0..m).step_by(ROWS) {
+                        let r1 = (r0 + ROWS).min(m);
+                        let mut j = 0;
+                        // SAFETY: rows r0..r1 < m of every column (asserted by the caller).
+                        unsafe {
+                            while j + 2 <= k {
+                                update_rows::<2>(
+                                    &lp,
+                                    q,
+                                    &[c(j), c(j + 1)],
+                                    [xp[j], xp[j + 1]],
+                                    r0,
+                                    r1,
+                                );
+                                j += 2;
+                            }
+                            if j < k {
+                                update_rows::<1>(&lp, q, &[c(j)], [xp[j]], r0, r1);
+                            }
+                        }
+                    }
+                }
+
+                /// See [`super::dots_cols`].
+                ///
+                /// # Safety
+                /// AVX2 and FMA; the lengths asserted by [`super::dots_cols`].
+                #[target_feature(enable = $features)]
+                pub(super) unsafe fn dots_cols(l: &[&[f64]], t: &[&[f64]], d: &mut [f64]) {
+                    let m = l[0].len();
+                    let q = l.len();
+                    let k = t.len();
+                    let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+                    for r0 in (0..m).step_by(ROWS) {
+                        let r1 = (r0 + ROWS).min(m);
+                        let mut j = 0;
+                        // SAFETY: as in `update_cols`.
+                        unsafe {
+                            while j + 2 <= k {
+                                let o =
+                                    dots_rows::<2>(&lp, [t[j].as_ptr(), t[j + 1].as_ptr()], r0, r1);
+                                for (jj, oj) in o.iter().enumerate() {
+                                    for a in 0..q {
+                                        d[a * k + j + jj] += oj[a];
+                                    }
+                                }
+                                j += 2;
+                            }
+                            if j < k {
+                                let o = dots_rows::<1>(&lp, [t[j].as_ptr()], r0, r1);
+                                for a in 0..q {
+                                    d[a * k + j] += o[0][a];
+                                }
+                            }
+                        }
+                    }
+                }
+
+                /// See [`super::dots`].
+                ///
+                /// # Safety
+                /// AVX2 and FMA; the lengths asserted by [`super::dots`].
+                #[target_feature(enable = $features)]
+                pub(super) unsafe fn dots(
+                    l: &[&[f64]],
+                    w: &[f64],
+                    ld: usize,
+                    k: usize,
+                    s: usize,
+                    d: &mut [f64],
+                ) {
+                    let m = l[0].len();
+                    let q = l.len();
+                    let lp: [*const f64; 4] = std::array::from_fn(|a| l[a.min(q - 1)].as_ptr());
+                    let wp = w.as_ptr();
+                    for r0 in (0..m).step_by(ROWS) {
+                        let r1 = (r0 + ROWS).min(m);
+                        let mut j = 0;
+                        // SAFETY: as in `update`.
+                        unsafe {
+                            while j + 2 <= k {
+                                let ts = [wp.add(j * ld + s), wp.add((j + 1) * ld + s)];
+                                let o = dots_rows::<2>(&lp, ts, r0, r1);
+                                for (jj, oj) in o.iter().enumerate() {
+                                    for a in 0..q {
+                                        d[a * k + j + jj] += oj[a];
+                                    }
+                                }
+                                j += 2;
+                            }
+                            if j < k {
+                                let o = dots_rows::<1>(&lp, [wp.add(j * ld + s)], r0, r1);
+                                for a in 0..q {
+                                    d[a * k + j] += o[0][a];
+                                }
+                            }
                         }
                     }
                 }
             }
-        }
+        };
     }
+
+    #[cfg(target_arch = "x86_64")]
+    simd_kernels!(avx2, "avx2,fma", false);
+    #[cfg(target_arch = "x86_64")]
+    simd_kernels!(avx512, "avx2,fma,avx512f", true);
 }
 
 #[cfg(test)]
@@ -827,9 +970,19 @@ mod tests {
 
     #[test]
     fn simd_kernels_agree_with_the_portable_ones() {
+        let isas = kernel::Isa::available();
+        eprintln!("instruction sets tested: {isas:?}");
+        for isa in isas {
+            kernels_agree_with_the_portable_ones(isa);
+        }
+    }
+
+    fn kernels_agree_with_the_portable_ones(isa: kernel::Isa) {
+        // row counts with remainders after the 8-row and 4-row loops and over 256-row blocks
         for (m, q, k) in [
             (1, 1, 1),
             (7, 2, 3),
+            (13, 4, 2),
             (300, 4, 6),
             (517, 3, 5),
             (1031, 4, 13),
@@ -846,12 +999,12 @@ mod tests {
             let (ld, s) = (m + 3, 2);
             let w0: Vec<f64> = (0..k * ld).map(|i| (i % 11) as f64 - 5.0).collect();
             let (mut w1, mut w2) = (w0.clone(), w0.clone());
-            kernel::update(&l, &coef, k, &mut w1, ld, s);
+            kernel::update_on(isa, &l, &coef, k, &mut w1, ld, s);
             kernel::update_portable(&l, &coef, k, &mut w2, ld, s);
             for (a, b) in w1.iter().zip(&w2) {
                 assert!(
                     (a - b).abs() <= 1e-12 * b.abs().max(1.0),
-                    "update {a} vs {b}"
+                    "{isa:?}: update {a} vs {b}"
                 );
             }
             // rows outside s..s+m are untouched
@@ -859,10 +1012,13 @@ mod tests {
                 assert_eq!(w1[j * ld..j * ld + s], w0[j * ld..j * ld + s]);
             }
             let (mut d1, mut d2) = (vec![0.5; q * k], vec![0.5; q * k]);
-            kernel::dots(&l, &w0, ld, k, s, &mut d1);
+            kernel::dots_on(isa, &l, &w0, ld, k, s, &mut d1);
             kernel::dots_portable(&l, &w0, ld, k, s, &mut d2);
             for (a, b) in d1.iter().zip(&d2) {
-                assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "dots {a} vs {b}");
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "{isa:?}: dots {a} vs {b}"
+                );
             }
             assert!(d2.iter().any(|&x| x != 0.5), "the dots did something");
             // the column-slice forms of the tall products, on the rows s..s+m
@@ -873,7 +1029,7 @@ mod tests {
                     c1.chunks_exact_mut(ld).map(|c| &mut c[s..s + m]).collect();
                 let mut x2: Vec<&mut [f64]> =
                     c2.chunks_exact_mut(ld).map(|c| &mut c[s..s + m]).collect();
-                kernel::update_cols(&lc, &coef, &mut x1);
+                kernel::update_cols_on(isa, &lc, &coef, &mut x1);
                 kernel::update_cols_portable(&lc, &coef, &mut x2);
             }
             for ((a, b), c) in c1.iter().zip(&c2).zip(&w1) {
@@ -888,7 +1044,7 @@ mod tests {
             }
             let t: Vec<&[f64]> = w0.chunks_exact(ld).map(|c| &c[s..s + m]).collect();
             let (mut e1, mut e2) = (vec![0.5; q * k], vec![0.5; q * k]);
-            kernel::dots_cols(&lc, &t, &mut e1);
+            kernel::dots_cols_on(isa, &lc, &t, &mut e1);
             kernel::dots_cols_portable(&lc, &t, &mut e2);
             for ((a, b), c) in e1.iter().zip(&e2).zip(&d1) {
                 assert!(
