@@ -383,20 +383,21 @@ impl ShiftedSymbolic {
                 }
             },
             || {
-                let union = super::ordering::union_pattern(k, m);
+                // one pattern shared by K and M, sorted and duplicate-free, is the union itself
+                let k_sorted =
+                    || (0..n).all(|j| k.row_idx()[k.col_range(j)].windows(2).all(|w| w[0] < w[1]));
+                let merged =
+                    (!(shared && k_sorted())).then(|| super::ordering::union_pattern(k, m));
+                let union = merged.as_ref().map_or(k, |u| u.as_ref());
                 // faer 0.24's supernodal path mishandles `SymmetricOrdering::Identity` with a
                 // lower triangle (index panic in the numeric phase), so the identity goes in as
                 // a custom order.
                 let fwd = match ordering {
                     Ordering::Amd => None,
                     Ordering::Identity => Some((0..n).collect()),
-                    Ordering::SupervariableAmd => {
-                        Some(super::ordering::supervariable_amd(union.as_ref())?)
-                    }
-                    Ordering::NestedDissection => {
-                        Some(super::nested::nested_dissection(union.as_ref())?)
-                    }
-                    Ordering::Metis => Some(super::metis::metis_nested_dissection(union.as_ref())?),
+                    Ordering::SupervariableAmd => Some(super::ordering::supervariable_amd(union)?),
+                    Ordering::NestedDissection => Some(super::nested::nested_dissection(union)?),
+                    Ordering::Metis => Some(super::metis::metis_nested_dissection(union)?),
                     Ordering::Custom(fwd) => Some(fwd.clone()),
                 };
                 if let Some(f) = &fwd {
@@ -406,29 +407,45 @@ impl ShiftedSymbolic {
                 // inside faer's analysis)
                 let symbolic = match (&fwd, split_min_dofs) {
                     (Some(_), Some(t)) if n >= t => None,
-                    _ => Some(symbolic_of(union.as_ref(), fwd.as_deref())?),
+                    _ => Some(symbolic_of(union, fwd.as_deref())?),
                 };
-                Ok::<_, EigenError>((union, fwd, symbolic))
+                Ok::<_, EigenError>((merged, fwd, symbolic))
             },
         );
         let pattern_error = |e| EigenError::Factorization(format!("pattern of K − σM: {e:?}"));
         let built = built.map_err(pattern_error)?;
-        let (union, fwd, mut symbolic) = analysed?;
-        let (pattern, argsort) = match built {
-            Some(b) => b,
-            None => {
-                if union.col_ptr() == k.col_ptr() && union.row_idx() == k.row_idx() {
-                    (union.clone(), None)
+        let (merged, fwd, mut symbolic) = analysed?;
+        let copy_of_k = || {
+            SymbolicSparseColMat::new_checked(
+                n,
+                n,
+                k.col_ptr().to_vec(),
+                None,
+                k.row_idx().to_vec(),
+            )
+        };
+        // `same`: the analysis was made on `pattern` itself
+        let (pattern, argsort, same) = match (built, merged) {
+            (Some((pattern, argsort)), None) => {
+                let same = pattern.col_ptr() == k.col_ptr() && pattern.row_idx() == k.row_idx();
+                (pattern, argsort, same)
+            }
+            (Some((pattern, argsort)), Some(u)) => {
+                let same = u.col_ptr() == pattern.col_ptr() && u.row_idx() == pattern.row_idx();
+                (pattern, argsort, same)
+            }
+            (None, None) => (copy_of_k(), None, true),
+            (None, Some(u)) => {
+                if u.col_ptr() == k.col_ptr() && u.row_idx() == k.row_idx() {
+                    (u, None, true)
                 } else {
                     // unsorted or duplicate rows in K: faer's sort sums them
-                    with_argsort().map_err(pattern_error)?
+                    let (pattern, argsort) = with_argsort().map_err(pattern_error)?;
+                    let same = u.col_ptr() == pattern.col_ptr() && u.row_idx() == pattern.row_idx();
+                    (pattern, argsort, same)
                 }
             }
         };
-        // the merged union is faer's pattern (both sorted and duplicate-free); should they ever
-        // differ, the analysis is redone on faer's
-        let same = union.col_ptr() == pattern.col_ptr() && union.row_idx() == pattern.row_idx();
-        drop(union);
         if !same && symbolic.is_some() {
             symbolic = Some(symbolic_of(pattern.as_ref(), fwd.as_deref())?);
         }
