@@ -138,6 +138,12 @@ pub(super) struct SplitSymbolic {
     halves: [HalfSymbolic; 2],
     /// Entries of `A_SS`: (index into `A`'s values, row, col) with row ≥ col, separator-local.
     ass: Vec<(usize, usize, usize)>,
+    /// For each entry of `ass`: bit `h` set when both its row and column are in `S_h`.
+    ass_in: Vec<u8>,
+    /// The dense Schur complement's buffer of the last factorisation, returned by
+    /// [`SplitSymbolic::recycle`] (its `s²` entries' first-touch page faults, 45 MB on the 37k
+    /// cabinet, 212 MB on the 150k, are not paid again by the Sturm check's factorisation).
+    dense_spare: std::sync::Mutex<Mat<f64>>,
 }
 
 fn supernodal(sym: &SymbolicCholesky<usize>) -> Option<&SymbolicSupernodalCholesky<usize>> {
@@ -413,11 +419,20 @@ impl SplitSymbolic {
             HalfSymbolic::new(pos, sep, parts)
         };
         let (h0, h1) = rayon::join(|| half(0, pos0, sep0), || half(1, pos1, sep1));
+        let ass_in = ass
+            .iter()
+            .map(|&(_, i, j)| {
+                let both = |h: usize| sloc[h][i] != usize::MAX && sloc[h][j] != usize::MAX;
+                u8::from(both(0)) | (u8::from(both(1)) << 1)
+            })
+            .collect();
         Ok(Some(Self {
             n,
             ns,
             halves: [h0?, h1?],
             ass,
+            ass_in,
+            dense_spare: std::sync::Mutex::new(Mat::new()),
         }))
     }
 
@@ -429,6 +444,12 @@ impl SplitSymbolic {
                 *spare = v;
             }
         }
+        let dense = match &mut f.schur {
+            DenseSchur::Llt(l) | DenseSchur::Lblt { l, .. } => std::mem::replace(l, Mat::new()),
+        };
+        if let Ok(mut spare) = self.dense_spare.lock() {
+            *spare = dense;
+        }
     }
 
     /// Frees the buffers kept by [`Self::recycle`].
@@ -437,6 +458,26 @@ impl SplitSymbolic {
             if let Ok(mut spare) = half.spare.lock() {
                 *spare = Vec::new();
             }
+        }
+        if let Ok(mut spare) = self.dense_spare.lock() {
+            *spare = Mat::new();
+        }
+    }
+
+    /// An `s × s` zero matrix, on the recycled buffer when there is one.
+    fn dense_zeros(&self) -> Mat<f64> {
+        let ns = self.ns;
+        let spare = self
+            .dense_spare
+            .lock()
+            .map(|mut s| std::mem::replace(&mut *s, Mat::new()))
+            .unwrap_or_else(|_| Mat::new());
+        if spare.nrows() == ns && spare.ncols() == ns {
+            let mut m = spare;
+            m.fill(0.0);
+            m
+        } else {
+            Mat::zeros(ns, ns)
         }
     }
 
@@ -904,25 +945,38 @@ impl SplitSymbolic {
         }
         let (h1, p1, mut g1, u1) = ok.pop().expect("two halves");
         let (h0, p0, mut g0, u0) = ok.pop().expect("two halves");
-        // Ŝ = A_SS + Σ_h (G_h − A_SS) on S_h × S_h (lower triangle; S_h ascending)
-        let mut ass = Mat::<f64>::zeros(ns, ns);
+        // Ŝ = A_SS + Σ_h (G_h − A_SS) on S_h × S_h (lower triangle; S_h ascending): the dense
+        // G_h are added, the sparse entries of A_SS once and subtracted once per half holding
+        // them (no dense copy of A_SS)
+        let mut schur = self.dense_zeros();
         for &(e, i, j) in &self.ass {
-            ass[(i, j)] += a_val[e];
+            schur[(i, j)] += a_val[e];
         }
-        let mut schur = ass.clone();
         for (h, g, u) in [(0, &mut g0, u0), (1, &mut g1, u1)] {
             let sep = &self.halves[h].sep;
             if self.halves[h].stop_at.is_some() {
                 // G_h[0,0] of a half stopped at its first separator pivot: A_SS[0,0] − U_h[0,0]
-                g[(0, 0)] = ass[(sep[0], sep[0])] - u;
+                // (A_SS's entry from the sparse list)
+                let s0 = sep[0];
+                let a00: f64 = self
+                    .ass
+                    .iter()
+                    .filter(|&&(_, i, j)| i == s0 && j == s0)
+                    .map(|&(e, _, _)| a_val[e])
+                    .sum();
+                g[(0, 0)] = a00 - u;
             }
             for (jl, &sj) in sep.iter().enumerate() {
                 for (il, &si) in sep.iter().enumerate().skip(jl) {
-                    schur[(si, sj)] += g[(il, jl)] - ass[(si, sj)];
+                    schur[(si, sj)] += g[(il, jl)];
                 }
             }
         }
-        drop((ass, g0, g1));
+        for (&(e, i, j), &inside) in self.ass.iter().zip(&self.ass_in) {
+            let times = f64::from(inside.count_ones());
+            schur[(i, j)] -= times * a_val[e];
+        }
+        drop((g0, g1));
         let mut g0 = schur;
         let mut scan = PivotScan {
             diag,
