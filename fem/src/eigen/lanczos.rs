@@ -41,6 +41,8 @@
 //! | block size 6 → 8 (basis 64) / 12 | fewer passes over L, −20 % solve time | 84 solves, solve 4.2 → 3.7 s, iteration unchanged within noise; b = 12: 102 solves, slower. Kept 6 |
 //! | `Par::rayon(0)` for factorisation, solves and products | −30 % on 2 cores (quiet) | under load 2× slower (factor 16.3 s vs 9.5 s): kept `Par::Seq` |
 //! | Sturm factorisation by LDLᵀ or LLᵀ-speed kernels instead of LBLᵀ | −10 % of one factorisation | LLᵀ 3.72 s, LBLᵀ 4.17 s, LDLᵀ 3.64 s: not changed (LBLᵀ kept for a robust inertia) |
+//! | block size 4 with the AVX-512 solve kernels (later session, quiet host) | fewer vectors | clamped: 70 instead of 90 solves, iteration 2.39–2.66 s against 2.90–3.08 s (three pairs); free–free 2.86–3.50 against 2.97–3.68 s; the 37k reduction and the 150k cabinet within noise: kept 6 (a block narrower than a multiplicity, such as the six rigid-body modes, leaves the rest to rounding) |
+//! | shift inside the wanted cluster (`eigen_bench --shift-hz F`, one run each) | faster convergence | σ at 50 Hz: 66 solves, at 60.5 Hz (just above the 6th mode, 59.7 Hz): 78, against 90 at σ = 0; above the 6th mode the iteration's own inertia would be the Sturm count, one factorisation fewer. Not adopted: it needs an estimate of the 6th eigenvalue before the first factorisation |
 //!
 //! Craig–Bampton of `cabinet_10k` (58,944 interior DOFs, 20 fixed-interface modes at σ = 0,
 //! nnz(L) 12.5 M; `cargo run --release -p fem --example reduce_bench -- meshes/cabinet_10k.msh`,
