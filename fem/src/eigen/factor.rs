@@ -24,8 +24,9 @@
 //!   [`ShiftedSymbolic::SPLIT_MIN_DOFS`]; [`ShiftedSymbolic::new_with_split`], `split.rs`): the two
 //!   halves below the top separator factored concurrently and the separator's Schur complement
 //!   densely. The top separator is found in the column elimination tree (Liu's algorithm); the
-//!   halves get their own symbolic factors, and the symbolic factor of the whole `A` is only
-//!   built should a factorisation fall back to the unsplit path.
+//!   halves get their own symbolic factors, and (for a given order, such as the nested
+//!   dissections; AMD orders inside it) the symbolic factor of the whole `A` is only built
+//!   should a factorisation fall back to the unsplit path.
 
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
@@ -454,8 +455,10 @@ impl ShiftedSymbolic {
             Some(p) => p.arrays().0.to_vec(),
             None => (0..n).collect(),
         });
-        let split = match (&symbolic, split_min_dofs) {
-            (None, Some(_)) => split::SplitSymbolic::new(&pattern, &perm_fwd)?,
+        // the split is tried whenever asked for (with AMD on the order of the symbolic factor
+        // already made, which AMD needs anyway)
+        let split = match split_min_dofs {
+            Some(t) if n >= t => split::SplitSymbolic::new(&pattern, &perm_fwd)?,
             _ => None,
         };
         let analysed = |s: SymbolicCholesky<usize>| {

@@ -138,8 +138,9 @@ pub(super) struct SplitSymbolic {
     halves: [HalfSymbolic; 2],
     /// Entries of `A_SS`: (index into `A`'s values, row, col) with row ≥ col, separator-local.
     ass: Vec<(usize, usize, usize)>,
-    /// For each entry of `ass`: bit `h` set when both its row and column are in `S_h`.
-    ass_in: Vec<u8>,
+    /// Per half: the entries of `A_SS` in `S_h × S_h`, as (index into `A`'s values, row, col)
+    /// local to `S_h`.
+    ass_local: [Vec<(usize, usize, usize)>; 2],
     /// The dense Schur complement's buffer of the last factorisation, returned by
     /// [`SplitSymbolic::recycle`] (its `s²` entries' first-touch page faults, 45 MB on the 37k
     /// cabinet, 212 MB on the 150k, are not paid again by the Sturm check's factorisation).
@@ -419,19 +420,18 @@ impl SplitSymbolic {
             HalfSymbolic::new(pos, sep, parts)
         };
         let (h0, h1) = rayon::join(|| half(0, pos0, sep0), || half(1, pos1, sep1));
-        let ass_in = ass
-            .iter()
-            .map(|&(_, i, j)| {
-                let both = |h: usize| sloc[h][i] != usize::MAX && sloc[h][j] != usize::MAX;
-                u8::from(both(0)) | (u8::from(both(1)) << 1)
-            })
-            .collect();
+        let ass_local = std::array::from_fn(|h| {
+            let local = |i: usize| (sloc[h][i] != usize::MAX).then(|| sloc[h][i] - nh[h]);
+            ass.iter()
+                .filter_map(|&(e, i, j)| Some((e, local(i)?, local(j)?)))
+                .collect()
+        });
         Ok(Some(Self {
             n,
             ns,
             halves: [h0?, h1?],
             ass,
-            ass_in,
+            ass_local,
             dense_spare: std::sync::Mutex::new(Mat::new()),
         }))
     }
@@ -945,9 +945,9 @@ impl SplitSymbolic {
         }
         let (h1, p1, mut g1, u1) = ok.pop().expect("two halves");
         let (h0, p0, mut g0, u0) = ok.pop().expect("two halves");
-        // Ŝ = A_SS + Σ_h (G_h − A_SS) on S_h × S_h (lower triangle; S_h ascending): the dense
-        // G_h are added, the sparse entries of A_SS once and subtracted once per half holding
-        // them (no dense copy of A_SS)
+        // Ŝ = A_SS + Σ_h (G_h − A_SS) on S_h × S_h (lower triangle; S_h ascending), with the
+        // operations of the dense formula (each G_h − A_SS formed first, then added) but A_SS
+        // taken from its sparse entries: no dense copy of it
         let mut schur = self.dense_zeros();
         for &(e, i, j) in &self.ass {
             schur[(i, j)] += a_val[e];
@@ -956,25 +956,21 @@ impl SplitSymbolic {
             let sep = &self.halves[h].sep;
             if self.halves[h].stop_at.is_some() {
                 // G_h[0,0] of a half stopped at its first separator pivot: A_SS[0,0] − U_h[0,0]
-                // (A_SS's entry from the sparse list)
-                let s0 = sep[0];
-                let a00: f64 = self
-                    .ass
+                let a00: f64 = self.ass_local[h]
                     .iter()
-                    .filter(|&&(_, i, j)| i == s0 && j == s0)
+                    .filter(|&&(_, i, j)| i == 0 && j == 0)
                     .map(|&(e, _, _)| a_val[e])
                     .sum();
                 g[(0, 0)] = a00 - u;
+            }
+            for &(e, il, jl) in &self.ass_local[h] {
+                g[(il, jl)] -= a_val[e];
             }
             for (jl, &sj) in sep.iter().enumerate() {
                 for (il, &si) in sep.iter().enumerate().skip(jl) {
                     schur[(si, sj)] += g[(il, jl)];
                 }
             }
-        }
-        for (&(e, i, j), &inside) in self.ass.iter().zip(&self.ass_in) {
-            let times = f64::from(inside.count_ones());
-            schur[(i, j)] -= times * a_val[e];
         }
         drop((g0, g1));
         let mut g0 = schur;
