@@ -386,6 +386,23 @@ pub(super) mod kernel {
         }
     }
 
+    /// Calls kernel `$f` of the SIMD module of `$isa` (or of the widest one the processor has,
+    /// if narrower), else the portable `$portable`, with the arguments `$arg`. The caller has
+    /// asserted the lengths the kernels rely on.
+    macro_rules! dispatch {
+        ($isa:expr, $f:ident, $portable:ident, ($($arg:expr),*)) => {{
+            #[cfg(target_arch = "x86_64")]
+            match $isa.min(Isa::best()) {
+                // SAFETY: the processor has the instruction set (`Isa::best`); the lengths the
+                // kernels rely on are asserted by the caller.
+                Isa::Avx512 => return unsafe { avx512::$f($($arg),*) },
+                Isa::Avx2 => return unsafe { avx2::$f($($arg),*) },
+                Isa::Portable => {}
+            }
+            $portable($($arg),*)
+        }};
+    }
+
     /// `w[j·ld + s + r] −= Σ_a l[a][r] · coef[a·k + j]` for `r < l[0].len()`, `j < k`.
     pub(super) fn update(l: &[&[f64]], coef: &[f64], k: usize, w: &mut [f64], ld: usize, s: usize) {
         update_on(Isa::best(), l, coef, k, w, ld, s);
@@ -404,15 +421,7 @@ pub(super) mod kernel {
         let m = l[0].len();
         assert!(l.iter().all(|x| x.len() == m) && coef.len() >= l.len() * k && l.len() <= 4);
         assert!(k == 0 || w.len() >= (k - 1) * ld + s + m);
-        #[cfg(target_arch = "x86_64")]
-        match isa.min(Isa::best()) {
-            // SAFETY: the processor has the instruction set (`Isa::best`); the lengths the
-            // kernels rely on are asserted above.
-            Isa::Avx512 => return unsafe { avx512::update(l, coef, k, w, ld, s) },
-            Isa::Avx2 => return unsafe { avx2::update(l, coef, k, w, ld, s) },
-            Isa::Portable => {}
-        }
-        update_portable(l, coef, k, w, ld, s);
+        dispatch!(isa, update, update_portable, (l, coef, k, w, ld, s));
     }
 
     /// [`update`] without SIMD intrinsics.
@@ -458,14 +467,7 @@ pub(super) mod kernel {
         let m = l[0].len();
         assert!(l.iter().all(|x| x.len() == m) && d.len() >= l.len() * k && l.len() <= 4);
         assert!(k == 0 || w.len() >= (k - 1) * ld + s + m);
-        #[cfg(target_arch = "x86_64")]
-        match isa.min(Isa::best()) {
-            // SAFETY: as in `update_on`.
-            Isa::Avx512 => return unsafe { avx512::dots(l, w, ld, k, s, d) },
-            Isa::Avx2 => return unsafe { avx2::dots(l, w, ld, k, s, d) },
-            Isa::Portable => {}
-        }
-        dots_portable(l, w, ld, k, s, d);
+        dispatch!(isa, dots, dots_portable, (l, w, ld, k, s, d));
     }
 
     /// [`dots`] without SIMD intrinsics.
@@ -506,14 +508,7 @@ pub(super) mod kernel {
         let k = x.len();
         assert!(l.iter().all(|c| c.len() == m) && !l.is_empty() && l.len() <= 4);
         assert!(x.iter().all(|c| c.len() == m) && coef.len() >= l.len() * k);
-        #[cfg(target_arch = "x86_64")]
-        match isa.min(Isa::best()) {
-            // SAFETY: the processor has the instruction set; the lengths are asserted above.
-            Isa::Avx512 => return unsafe { avx512::update_cols(l, coef, x) },
-            Isa::Avx2 => return unsafe { avx2::update_cols(l, coef, x) },
-            Isa::Portable => {}
-        }
-        update_cols_portable(l, coef, x);
+        dispatch!(isa, update_cols, update_cols_portable, (l, coef, x));
     }
 
     /// [`update_cols`] without SIMD intrinsics.
@@ -539,14 +534,7 @@ pub(super) mod kernel {
         let k = t.len();
         assert!(l.iter().all(|c| c.len() == m) && !l.is_empty() && l.len() <= 4);
         assert!(t.iter().all(|c| c.len() == m) && d.len() >= l.len() * k);
-        #[cfg(target_arch = "x86_64")]
-        match isa.min(Isa::best()) {
-            // SAFETY: as in `update_cols_on`.
-            Isa::Avx512 => return unsafe { avx512::dots_cols(l, t, d) },
-            Isa::Avx2 => return unsafe { avx2::dots_cols(l, t, d) },
-            Isa::Portable => {}
-        }
-        dots_cols_portable(l, t, d);
+        dispatch!(isa, dots_cols, dots_cols_portable, (l, t, d));
     }
 
     /// [`dots_cols`] without SIMD intrinsics.
