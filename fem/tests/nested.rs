@@ -85,6 +85,37 @@ fn metis_fill_no_worse_than_the_own_nested_dissection_on_the_cabinet() {
 }
 
 #[test]
+fn metis_orders_are_the_same_when_computed_concurrently() {
+    // METIS's random generator is global (GKlib): without the lock around the call, orders
+    // computed at the same time on several threads differed from the sequential one
+    let sys = cabinet("cabinet_2k.msh");
+    let pattern = sys.k.symbolic();
+    let reference = metis_nested_dissection(pattern).unwrap();
+    let orders: Vec<Vec<usize>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                s.spawn(|| {
+                    (0..3)
+                        .map(|_| metis_nested_dissection(pattern).unwrap())
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    assert_eq!(orders.len(), 12);
+    for (i, o) in orders.iter().enumerate() {
+        assert!(
+            *o == reference,
+            "order {i} computed concurrently differs from the sequential one"
+        );
+    }
+}
+
+#[test]
 fn metis_orders_empty_tiny_and_disconnected_patterns() {
     let empty =
         faer::sparse::SymbolicSparseColMat::<usize>::new_checked(0, 0, vec![0], None, vec![]);

@@ -64,6 +64,12 @@ pub fn metis_nested_dissection(
             "METIS_SetDefaultOptions returned {status}"
         )));
     }
+    // METIS's random generator (GKlib's Mersenne twister, `static uint64_t mt[]` in `random.c`)
+    // is global: two calls at once (tests in parallel, concurrent analyses) interleave its
+    // state and give different orders (seen as a 1 % change in the flop count of the 10k
+    // cabinet's factor). One call at a time keeps every order that of the fixed seed.
+    static METIS_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = METIS_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     // SAFETY: `xadj` has `nvtxs + 1` entries, `adjncy` has `xadj[nvtxs]`, all below `nvtxs`
     // (a symmetric graph without self loops, from `node_graph`); `vwgt`, `perm` and `iperm`
     // have `nvtxs` entries; METIS reads the inputs and writes only `perm` and `iperm`.
