@@ -259,25 +259,10 @@ fn symbolic_of(
         .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky: {e:?}")))
 }
 
-/// `(nnz(L), flops, supernodes)` of a symbolic factor: `Σ_j c_j` and `Σ_j c_j²` over its
-/// (supernodal, relaxation zeros included) column counts.
+/// `(nnz(L), flops, supernodes)` of a symbolic factor (see [`split::column_counts`]).
 fn counts_of(symbolic: &SymbolicCholesky<usize>) -> (usize, f64, usize) {
     match symbolic.raw() {
-        SymbolicCholeskyRaw::Supernodal(s) => {
-            let (begin, end, pat) = (s.supernode_begin(), s.supernode_end(), s.nnz_per_super());
-            let mut nnz = 0usize;
-            let mut flops = 0.0f64;
-            for sn in 0..s.n_supernodes() {
-                let nc = end[sn] - begin[sn];
-                let nr = nc + pat[sn];
-                for jl in 0..nc {
-                    let cnt = (nr - jl) as f64;
-                    nnz += nr - jl;
-                    flops += cnt * cnt;
-                }
-            }
-            (nnz, flops, s.n_supernodes())
-        }
+        SymbolicCholeskyRaw::Supernodal(s) => split::column_counts(s, usize::MAX),
         SymbolicCholeskyRaw::Simplicial(s) => (s.len_val(), f64::NAN, 0),
     }
 }
@@ -425,26 +410,22 @@ impl ShiftedSymbolic {
                 k.row_idx().to_vec(),
             )
         };
-        // `same`: the analysis was made on `pattern` itself
-        let (pattern, argsort, same) = match (built, merged) {
-            (Some((pattern, argsort)), None) => {
-                let same = pattern.col_ptr() == k.col_ptr() && pattern.row_idx() == k.row_idx();
+        // the pattern the analysis was made on; `same`: it is the kept `pattern` itself
+        let analysed_on = merged.unwrap_or_else(copy_of_k);
+        let equal = |a: &SymbolicSparseColMat<usize>, b: SymbolicSparseColMatRef<'_, usize>| {
+            a.col_ptr() == b.col_ptr() && a.row_idx() == b.row_idx()
+        };
+        let (pattern, argsort, same) = match built {
+            Some((pattern, argsort)) => {
+                let same = equal(&analysed_on, pattern.as_ref());
                 (pattern, argsort, same)
             }
-            (Some((pattern, argsort)), Some(u)) => {
-                let same = u.col_ptr() == pattern.col_ptr() && u.row_idx() == pattern.row_idx();
+            None if equal(&analysed_on, k) => (analysed_on, None, true),
+            None => {
+                // unsorted or duplicate rows in K: faer's sort sums them
+                let (pattern, argsort) = with_argsort().map_err(pattern_error)?;
+                let same = equal(&analysed_on, pattern.as_ref());
                 (pattern, argsort, same)
-            }
-            (None, None) => (copy_of_k(), None, true),
-            (None, Some(u)) => {
-                if u.col_ptr() == k.col_ptr() && u.row_idx() == k.row_idx() {
-                    (u, None, true)
-                } else {
-                    // unsorted or duplicate rows in K: faer's sort sums them
-                    let (pattern, argsort) = with_argsort().map_err(pattern_error)?;
-                    let same = u.col_ptr() == pattern.col_ptr() && u.row_idx() == pattern.row_idx();
-                    (pattern, argsort, same)
-                }
             }
         };
         if !same && symbolic.is_some() {

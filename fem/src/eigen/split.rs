@@ -154,18 +154,28 @@ fn supernodal(sym: &SymbolicCholesky<usize>) -> Option<&SymbolicSupernodalCholes
     }
 }
 
-fn flops_of(s: &SymbolicSupernodalCholesky<usize>) -> f64 {
+/// `(nnz, flops, supernodes)` of the columns below `cols` of a supernodal symbolic factor:
+/// `Σ_j c_j` and `Σ_j c_j²` over their column counts (relaxation zeros included, as faer stores
+/// them; George & Liu, 1981, §2.2), and the supernodes holding them.
+pub(super) fn column_counts(
+    s: &SymbolicSupernodalCholesky<usize>,
+    cols: usize,
+) -> (usize, f64, usize) {
     let (begin, end, pat) = (s.supernode_begin(), s.supernode_end(), s.nnz_per_super());
-    let mut flops = 0.0;
+    let (mut nnz, mut flops, mut supernodes) = (0usize, 0.0f64, 0usize);
     for sn in 0..s.n_supernodes() {
-        let nc = end[sn] - begin[sn];
-        let nr = nc + pat[sn];
-        for jl in 0..nc {
-            let c = (nr - jl) as f64;
-            flops += c * c;
+        if begin[sn] >= cols {
+            break;
+        }
+        supernodes += 1;
+        let nr = end[sn] - begin[sn] + pat[sn];
+        for jl in 0..(end[sn].min(cols) - begin[sn]) {
+            let c = nr - jl;
+            nnz += c;
+            flops += (c * c) as f64;
         }
     }
-    flops
+    (nnz, flops, supernodes)
 }
 
 /// Elimination tree of `P A Pᵀ` for the lower-triangle pattern of `A` and the inverse
@@ -495,21 +505,10 @@ impl SplitSymbolic {
         let mut flops: f64 = (1..=s).map(|c| (c * c) as f64).sum();
         let mut supernodes = usize::from(s > 0);
         for half in &self.halves {
-            let sn = half.sn();
-            let nh = half.pos.len();
-            let (begin, end, pat) = (sn.supernode_begin(), sn.supernode_end(), sn.nnz_per_super());
-            for k in 0..sn.n_supernodes() {
-                if begin[k] >= nh {
-                    break;
-                }
-                supernodes += 1;
-                let nr = end[k] - begin[k] + pat[k];
-                for jl in 0..(end[k].min(nh) - begin[k]) {
-                    let c = nr - jl;
-                    nnz += c;
-                    flops += (c * c) as f64;
-                }
-            }
+            let (z, f, k) = column_counts(half.sn(), half.pos.len());
+            nnz += z;
+            flops += f;
+            supernodes += k;
         }
         (nnz, flops, supernodes)
     }
@@ -583,7 +582,7 @@ impl HalfSymbolic {
         .map_err(|e| EigenError::Factorization(format!("symbolic Cholesky of a half: {e:?}")))?;
         let nh = pos.len();
         let sn = supernodal(&symbolic);
-        let flops = sn.map_or(f64::NAN, flops_of);
+        let flops = sn.map_or(f64::NAN, |s| column_counts(s, usize::MAX).1);
         let last_is_separator = sn.is_some_and(|s| {
             let k = s.n_supernodes();
             ns > 0 && k > 0 && s.supernode_begin()[k - 1] == nh && s.supernode_end()[k - 1] == m
