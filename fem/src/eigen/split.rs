@@ -72,7 +72,7 @@ use faer::linalg::matmul::triangular::BlockStructure;
 use faer::perm::PermRef;
 use faer::prelude::Reborrow;
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::sparse::linalg::cholesky::supernodal::{self, SymbolicSupernodalCholesky};
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
@@ -738,12 +738,24 @@ impl SplitSymbolic {
             vals[k] = f64::NAN;
         }
         let b = SparseColMatRef::new(half.pattern.as_ref(), &vals);
-        let sym = &half.symbolic;
+        // `B_h` is stored in its elimination order (the symbolic factor's permutation is the
+        // identity) as a sorted lower triangle: faer's supernodal kernels take it as it is.
+        // (`SymbolicCholesky::factorize_numeric_*` would first copy it through the identity
+        // permutation: 3 M entries per half of the 37k cabinet, 9 % of its page faults.)
+        let sn = half.sn();
         let par = Par::Seq;
         let req = if ldlt {
-            sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default())
+            supernodal::factorize_supernodal_numeric_ldlt_scratch::<usize, f64>(
+                sn,
+                par,
+                Default::default(),
+            )
         } else {
-            sym.factorize_numeric_llt_scratch::<f64>(par, Default::default())
+            supernodal::factorize_supernodal_numeric_llt_scratch::<usize, f64>(
+                sn,
+                par,
+                Default::default(),
+            )
         };
         let mut mem = MemBuffer::try_new(req).map_err(|_| {
             HalfFail::Other(EigenError::Factorization(
@@ -755,13 +767,13 @@ impl SplitSymbolic {
         let mut values = std::mem::take(&mut *half.spare.lock().unwrap_or_else(|e| e.into_inner()));
         // a recycled buffer lost its separator panels (see `drop_separator_panels`): only
         // those pages are new
-        values.resize(sym.len_val(), 0.0);
+        values.resize(half.symbolic.len_val(), 0.0);
         if ldlt {
-            let r = sym.factorize_numeric_ldlt::<f64>(
+            let r = supernodal::factorize_supernodal_numeric_ldlt(
                 &mut values,
                 b.as_ref(),
-                Side::Lower,
                 LdltRegularization::default(),
+                sn,
                 par,
                 stack,
                 Default::default(),
@@ -773,11 +785,11 @@ impl SplitSymbolic {
                 (Ok(_), None) => {}
             }
         } else {
-            let r = sym.factorize_numeric_llt::<f64>(
+            let r = supernodal::factorize_supernodal_numeric_llt(
                 &mut values,
                 b.as_ref(),
-                Side::Lower,
                 LltRegularization::default(),
+                sn,
                 par,
                 stack,
                 Default::default(),
