@@ -24,6 +24,9 @@ use crate::model::ShellModel;
 /// σ = −(2π f)², unless [`EigenParams::shift`] is given.
 pub const FREE_FREE_SHIFT_HZ: f64 = 1.0;
 
+/// Rigid-body modes of one free body in space (three translations, three rotations).
+const RIGID_BODY_MODES: usize = 6;
+
 /// Options of a modal analysis.
 #[derive(Debug, Clone)]
 pub struct ModalOptions {
@@ -231,6 +234,15 @@ pub fn modal_with_system(
             0.0
         });
         params.require_definite = true;
+    }
+    if free_free {
+        // The six rigid-body modes converge in the first steps and then hold six columns of
+        // the basis: size it as the solver's default (`4·nev + b`) with them counted in `nev`.
+        // On the 37k cabinet free–free: 2 thick restarts and 102 solves with the default 60
+        // columns, none and 96 with 84, iteration 3.7–3.9 s → 3.0–3.3 s (two pairs,
+        // `eigen_bench --basis`); the basis holds 85 MB more.
+        let nev = params.n_modes + 7 + RIGID_BODY_MODES;
+        params.max_basis = params.max_basis.or(Some(4 * nev + params.block_size));
     }
     let solved = match &sys.analysis {
         Some(sym) => solve_sparse_with_symbolic(sym, sys.k.as_ref(), sys.m.as_ref(), &params),
