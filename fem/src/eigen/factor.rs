@@ -98,8 +98,8 @@ impl std::str::FromStr for Ordering {
 
 /// How [`ShiftedSymbolic`] refills the values of `A = K − σM`.
 enum Refill<'a> {
-    /// `K` and `M` share `A`'s pattern: these are `A`'s values.
-    Shared(Vec<f64>),
+    /// `K` and `M` share `A`'s pattern: `A`'s values are `k − σm` entry by entry.
+    Shared,
     /// The entries of `K` and then `M` are summed into `A`'s pattern by this argsort.
     Argsort(&'a Argsort<usize>),
 }
@@ -536,8 +536,16 @@ impl ShiftedSymbolic {
         m: SparseColMatRef<'_, usize, f64>,
         sigma: f64,
     ) -> Result<SparseColMat<usize, f64>, EigenError> {
-        let argsort = match self.shared_values(k, m, sigma)? {
-            Refill::Shared(vals) => return Ok(SparseColMat::new(self.pattern.clone(), vals)),
+        let argsort = match self.refill(k, m)? {
+            Refill::Shared => {
+                let vals = k
+                    .val()
+                    .iter()
+                    .zip(m.val())
+                    .map(|(&kv, &mv)| kv - sigma * mv)
+                    .collect();
+                return Ok(SparseColMat::new(self.pattern.clone(), vals));
+            }
             Refill::Argsort(argsort) => argsort,
         };
         let mut vals = Vec::with_capacity(k.compute_nnz() + m.compute_nnz());
@@ -547,16 +555,15 @@ impl ShiftedSymbolic {
             .map_err(|e| EigenError::Factorization(format!("refill of K − σM: {e:?}")))
     }
 
-    /// The values of `K − σM` on [`Self::assemble`]'s pattern when `K` and `M` share it (entry
-    /// by entry; no copy of the pattern is needed), else the argsort that refills it.
+    /// How `K − σM` is refilled on [`Self::assemble`]'s pattern: entry by entry when `K` and
+    /// `M` share it (no copy of the pattern is needed), else by the argsort.
     ///
     /// # Errors
     /// [`EigenError::DimensionMismatch`] if `K`/`M` are not those of the analysis.
-    fn shared_values(
+    fn refill(
         &self,
         k: SparseColMatRef<'_, usize, f64>,
         m: SparseColMatRef<'_, usize, f64>,
-        sigma: f64,
     ) -> Result<Refill<'_>, EigenError> {
         let mismatch = || EigenError::DimensionMismatch {
             k: (k.nrows(), k.ncols()),
@@ -572,13 +579,7 @@ impl ShiftedSymbolic {
         if m.compute_nnz() != self.nnz_k {
             return Err(mismatch());
         }
-        Ok(Refill::Shared(
-            k.val()
-                .iter()
-                .zip(m.val())
-                .map(|(&kv, &mv)| kv - sigma * mv)
-                .collect(),
-        ))
+        Ok(Refill::Shared)
     }
 
     /// Numeric factorisation of `K − σM`, reusing this symbolic analysis.
@@ -597,28 +598,31 @@ impl ShiftedSymbolic {
         par: Par,
     ) -> Result<ShiftedFactor<'_>, EigenError> {
         let t0 = Instant::now();
-        // K − σM; on a shared pattern only its values are new (no 50 MB pattern copy per
-        // factorisation on the 37k cabinet)
-        let (shared, owned);
-        let a = match self.shared_values(k, m, sigma)? {
-            Refill::Shared(vals) => {
-                shared = vals;
-                SparseColMatRef::new(self.pattern.as_ref(), &shared)
-            }
-            Refill::Argsort(_) => {
-                owned = self.assemble(k, m, sigma)?;
-                owned.as_ref()
-            }
+        // K − σM on the union pattern. On a pattern shared by K and M its values are
+        // `k − σm` entry by entry: the split factorisation computes them where it reads them,
+        // and only the unsplit path forms them (no pattern copy either way: 50 MB each on the
+        // 37k cabinet)
+        let owned = match self.refill(k, m)? {
+            Refill::Shared => None,
+            Refill::Argsort(_) => Some(self.assemble(k, m, sigma)?),
+        };
+        let values = match &owned {
+            Some(a) => split::Values::Of(a.val()),
+            None => split::Values::Shifted {
+                k: k.val(),
+                m: m.val(),
+                sigma,
+            },
         };
         let n = self.n;
         // diagonal of A in permuted order, for the pivot-ratio test
         let mut diag = vec![0.0f64; n];
         {
-            let s = a.symbolic();
+            let s = self.pattern.as_ref();
             for (j, dj) in diag.iter_mut().enumerate() {
                 for p in s.col_range(j) {
                     if s.row_idx()[p] == j {
-                        *dj += a.val()[p];
+                        *dj += values.get(p);
                     }
                 }
             }
@@ -626,7 +630,7 @@ impl ShiftedSymbolic {
         let max_diag = diag.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
         if let Some(sp) = &self.split {
             let out = sp.factor(
-                a.as_ref(),
+                values,
                 &diag,
                 max_diag,
                 &self.perm_fwd,
@@ -651,6 +655,16 @@ impl ShiftedSymbolic {
                 });
             }
         }
+        let shared: Vec<f64>;
+        let a = match &owned {
+            Some(a) => a.as_ref(),
+            None => {
+                shared = (0..self.pattern.compute_nnz())
+                    .map(|e| values.get(e))
+                    .collect();
+                SparseColMatRef::new(self.pattern.as_ref(), &shared)
+            }
+        };
         let sym = self.full_symbolic()?;
         let mut req = vec![
             sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),

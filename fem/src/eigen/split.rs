@@ -715,6 +715,36 @@ impl PivotScan<'_> {
     }
 }
 
+/// The values of `A = K − σM` by their index into the union pattern's entries.
+#[derive(Clone, Copy)]
+pub(super) enum Values<'a> {
+    /// `A`'s values themselves.
+    Of(&'a [f64]),
+    /// `K` and `M` on `A`'s own pattern: entry `e` is `k[e] − σ m[e]`, computed where it is
+    /// read (the halves' gathers, `A_SS`), so no `nnz(A)` array is made per factorisation
+    /// (49 MB on the 37k cabinet). The same operation as forming `A` first: the same values
+    /// to the bit.
+    Shifted {
+        /// `K`'s values.
+        k: &'a [f64],
+        /// `M`'s values.
+        m: &'a [f64],
+        /// The shift σ.
+        sigma: f64,
+    },
+}
+
+impl Values<'_> {
+    /// Entry `e` of `A`.
+    #[inline]
+    pub(super) fn get(&self, e: usize) -> f64 {
+        match *self {
+            Values::Of(a) => a[e],
+            Values::Shifted { k, m, sigma } => k[e] - sigma * m[e],
+        }
+    }
+}
+
 /// Outcome of [`SplitSymbolic::factor`].
 pub(super) enum SplitOutcome {
     /// The split factor.
@@ -727,13 +757,18 @@ impl SplitSymbolic {
     fn factor_half(
         &self,
         h: usize,
-        a_val: &[f64],
+        a_val: Values<'_>,
         ldlt: bool,
     ) -> Result<(HalfNumeric, Vec<f64>, Mat<f64>, f64), HalfFail> {
         let half = &self.halves[h];
         let nh = half.pos.len();
         let ns = half.sep.len();
-        let mut vals: Vec<f64> = half.gather.iter().map(|&e| a_val[e]).collect();
+        let mut vals: Vec<f64> = match a_val {
+            Values::Of(a) => half.gather.iter().map(|&e| a[e]).collect(),
+            Values::Shifted { k, m, sigma } => {
+                half.gather.iter().map(|&e| k[e] - sigma * m[e]).collect()
+            }
+        };
         if let Some(k) = half.stop_at {
             vals[k] = f64::NAN;
         }
@@ -904,7 +939,7 @@ impl SplitSymbolic {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn factor(
         &self,
-        a: SparseColMatRef<'_, usize, f64>,
+        a_val: Values<'_>,
         diag: &[f64],
         max_diag: f64,
         perm_fwd: &[usize],
@@ -914,7 +949,6 @@ impl SplitSymbolic {
         par: Par,
     ) -> Result<SplitOutcome, EigenError> {
         let ldlt = kind != FactorKind::Llt;
-        let a_val = a.val();
         let (r0, r1) = rayon::join(
             || self.factor_half(0, a_val, ldlt),
             || self.factor_half(1, a_val, ldlt),
@@ -961,7 +995,7 @@ impl SplitSymbolic {
         // taken from its sparse entries: no dense copy of it
         let mut schur = self.dense_zeros();
         for &(e, i, j) in &self.ass {
-            schur[(i, j)] += a_val[e];
+            schur[(i, j)] += a_val.get(e);
         }
         for (h, g, u) in [(0, &mut g0, u0), (1, &mut g1, u1)] {
             let sep = &self.halves[h].sep;
@@ -970,12 +1004,12 @@ impl SplitSymbolic {
                 let a00: f64 = self.ass_local[h]
                     .iter()
                     .filter(|&&(_, i, j)| i == 0 && j == 0)
-                    .map(|&(e, _, _)| a_val[e])
+                    .map(|&(e, _, _)| a_val.get(e))
                     .sum();
                 g[(0, 0)] = a00 - u;
             }
             for &(e, il, jl) in &self.ass_local[h] {
-                g[(il, jl)] -= a_val[e];
+                g[(il, jl)] -= a_val.get(e);
             }
             for (jl, &sj) in sep.iter().enumerate() {
                 for (il, &si) in sep.iter().enumerate().skip(jl) {
