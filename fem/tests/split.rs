@@ -426,3 +426,62 @@ fn shared_pattern_refill_equals_the_argsort_refill() {
     assert!((&x1 - &x2).norm_max() <= 1e-10 * x1.norm_max());
     assert_eq!(f1.inertia(), f2.inertia());
 }
+
+/// An analysis of K and M on one pattern keeps no copy of it, only a fingerprint: K and M on
+/// another pattern with the same number of entries (one entry moved within its column) are
+/// refused with an error instead of being read through the analysed one; the analysed K and M
+/// still factor.
+#[test]
+fn shared_pattern_analysis_refuses_another_pattern_of_the_same_size() {
+    let (k, m) = cabinet("cabinet_2k");
+    let n = k.nrows();
+    let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Metis).unwrap();
+    // move the last stored entry of the first column whose last row is not n − 1 down one row
+    let ks = k.symbolic();
+    let j = (0..n)
+        .find(|&j| {
+            let r = ks.col_range(j);
+            r.len() > 1 && ks.row_idx()[r.end - 1] < n - 1
+        })
+        .expect("a column to change");
+    let moved = |a: &Sp| {
+        let s = a.symbolic();
+        let mut t: Vec<Triplet<usize, usize, f64>> = Vec::new();
+        for c in 0..n {
+            for p in s.col_range(c) {
+                let last = c == j && p == s.col_range(c).end - 1;
+                let row = s.row_idx()[p] + usize::from(last);
+                t.push(Triplet::new(row, c, a.val()[p]));
+            }
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    };
+    let (k2, m2) = (moved(&k), moved(&m));
+    assert_eq!(k2.compute_nnz(), k.compute_nnz());
+    let err = sym
+        .factor(
+            k2.as_ref(),
+            m2.as_ref(),
+            0.0,
+            FactorKind::Ldlt,
+            1e-13,
+            Par::Seq,
+        )
+        .err()
+        .expect("another pattern is refused");
+    assert!(
+        err.to_string().contains("not on the pattern"),
+        "unexpected error: {err}"
+    );
+    let f = sym
+        .factor(
+            k.as_ref(),
+            m.as_ref(),
+            0.0,
+            FactorKind::Llt,
+            1e-13,
+            Par::Seq,
+        )
+        .expect("the analysed pencil factors");
+    assert_eq!(f.inertia().negative, 0);
+}

@@ -131,7 +131,14 @@ pub struct Inertia {
 #[derive(Debug)]
 pub struct ShiftedSymbolic {
     n: usize,
-    pattern: SymbolicSparseColMat<usize>,
+    /// `A`'s pattern (the union of K's and M's); `None` when it is K's own, shared by M (the
+    /// assembler's K and consistent M): then K's is used and not copied (49 MB on the 37k
+    /// cabinet), and `pattern_hash` checks that a later K is on it.
+    pattern: Option<SymbolicSparseColMat<usize>>,
+    /// [`pattern_hash`] of `A`'s pattern.
+    pattern_hash: u64,
+    /// Stored entries of `A`'s pattern.
+    nnz_a: usize,
     /// How `K` and `M` map onto `pattern`: `None` when both already have exactly that pattern
     /// (the assembler's K and consistent M share one), so `A`'s values are `k − σm`
     /// entry by entry; otherwise faer's argsort of all their entries.
@@ -165,6 +172,39 @@ fn check_lower(
         }
     }
     Ok(())
+}
+
+/// A 64-bit fingerprint of a pattern's column pointers and row indices (FNV-1a's prime over
+/// whole words, four lanes): the check that K and M are on an analysed pattern that was not
+/// kept (see [`ShiftedSymbolic`]'s `pattern`).
+fn pattern_hash(s: SymbolicSparseColMatRef<'_, usize>) -> u64 {
+    const PRIME: u64 = 0x0000_0100_0000_01B3;
+    let mut h = [0xCBF2_9CE4_8422_2325u64; 4];
+    for words in [s.col_ptr(), s.row_idx()] {
+        let chunks = words.chunks_exact(4);
+        let tail = chunks.remainder();
+        for c in chunks {
+            for (hl, &w) in h.iter_mut().zip(c) {
+                *hl = (*hl ^ w as u64).wrapping_mul(PRIME);
+            }
+        }
+        for &w in tail {
+            h[0] = (h[0] ^ w as u64).wrapping_mul(PRIME);
+        }
+        h[1] ^= words.len() as u64;
+    }
+    h.iter().fold(0u64, |acc, &x| (acc ^ x).wrapping_mul(PRIME))
+}
+
+/// An owned copy of a pattern.
+fn owned_pattern(s: SymbolicSparseColMatRef<'_, usize>) -> SymbolicSparseColMat<usize> {
+    SymbolicSparseColMat::new_checked(
+        s.nrows(),
+        s.ncols(),
+        s.col_ptr().to_vec(),
+        s.col_nnz().map(<[usize]>::to_vec),
+        s.row_idx().to_vec(),
+    )
 }
 
 fn lower_pairs(s: SymbolicSparseColMatRef<'_, usize>, out: &mut Vec<Pair<usize, usize>>) {
@@ -401,35 +441,30 @@ impl ShiftedSymbolic {
         let pattern_error = |e| EigenError::Factorization(format!("pattern of K − σM: {e:?}"));
         let built = built.map_err(pattern_error)?;
         let (merged, fwd, mut symbolic) = analysed?;
-        let copy_of_k = || {
-            SymbolicSparseColMat::new_checked(
-                n,
-                n,
-                k.col_ptr().to_vec(),
-                None,
-                k.row_idx().to_vec(),
-            )
-        };
-        // the pattern the analysis was made on; `same`: it is the kept `pattern` itself
-        let analysed_on = merged.unwrap_or_else(copy_of_k);
-        let equal = |a: &SymbolicSparseColMat<usize>, b: SymbolicSparseColMatRef<'_, usize>| {
+        // the pattern the analysis was made on (K's own unless a union was merged); `same`:
+        // it is the pattern kept (`None`: K's, shared by M)
+        let analysed_on = merged.as_ref().map_or(k, |u| u.as_ref());
+        let equal = |a: SymbolicSparseColMatRef<'_, usize>,
+                     b: SymbolicSparseColMatRef<'_, usize>| {
             a.col_ptr() == b.col_ptr() && a.row_idx() == b.row_idx()
         };
         let (pattern, argsort, same) = match built {
             Some((pattern, argsort)) => {
-                let same = equal(&analysed_on, pattern.as_ref());
-                (pattern, argsort, same)
+                let same = equal(analysed_on, pattern.as_ref());
+                (Some(pattern), argsort, same)
             }
-            None if equal(&analysed_on, k) => (analysed_on, None, true),
+            None if equal(analysed_on, k) => (None, None, true),
             None => {
                 // unsorted or duplicate rows in K: faer's sort sums them
                 let (pattern, argsort) = with_argsort().map_err(pattern_error)?;
-                let same = equal(&analysed_on, pattern.as_ref());
-                (pattern, argsort, same)
+                let same = equal(analysed_on, pattern.as_ref());
+                (Some(pattern), argsort, same)
             }
         };
+        drop(merged);
+        let kept = pattern.as_ref().map_or(k, |p| p.as_ref());
         if !same && symbolic.is_some() {
-            symbolic = Some(symbolic_of(pattern.as_ref(), fwd.as_deref())?);
+            symbolic = Some(symbolic_of(kept, fwd.as_deref())?);
         }
         // without `fwd` (AMD) the order is the symbolic analysis's own
         let perm_fwd = fwd.unwrap_or_else(|| match symbolic.as_ref().and_then(|s| s.perm()) {
@@ -439,7 +474,7 @@ impl ShiftedSymbolic {
         // the split is tried whenever asked for (with AMD on the order of the symbolic factor
         // already made, which AMD needs anyway)
         let split = match split_min_dofs {
-            Some(t) if n >= t => split::SplitSymbolic::new(&pattern, &perm_fwd)?,
+            Some(t) if n >= t => split::SplitSymbolic::new(kept, &perm_fwd)?,
             _ => None,
         };
         let analysed = |s: SymbolicCholesky<usize>| {
@@ -450,11 +485,14 @@ impl ShiftedSymbolic {
             (Some(s), _) => analysed(s),
             // split: the whole analysis only on a fallback
             (None, Some(sp)) => (OnceLock::new(), sp.factor_counts()),
-            (None, None) => analysed(symbolic_of(pattern.as_ref(), Some(&perm_fwd))?),
+            (None, None) => analysed(symbolic_of(kept, Some(&perm_fwd))?),
         };
+        let (pattern_hash, nnz_a) = (pattern_hash(kept), kept.compute_nnz());
         Ok(Self {
             n,
             pattern,
+            pattern_hash,
+            nnz_a,
             argsort,
             nnz_k,
             symbolic,
@@ -478,9 +516,12 @@ impl ShiftedSymbolic {
 
     /// faer's symbolic Cholesky of the whole `K − σM` (computed on first use when the
     /// factorisation is split).
-    fn full_symbolic(&self) -> Result<&SymbolicCholesky<usize>, EigenError> {
+    fn full_symbolic(
+        &self,
+        pattern: SymbolicSparseColMatRef<'_, usize>,
+    ) -> Result<&SymbolicCholesky<usize>, EigenError> {
         self.symbolic
-            .get_or_init(|| symbolic_of(self.pattern.as_ref(), Some(&self.perm_fwd)))
+            .get_or_init(|| symbolic_of(pattern, Some(&self.perm_fwd)))
             .as_ref()
             .map_err(Clone::clone)
     }
@@ -523,7 +564,15 @@ impl ShiftedSymbolic {
     }
     /// Non-zeros of the lower triangle of `K − σM` (union pattern).
     pub fn nnz_a(&self) -> usize {
-        self.pattern.compute_nnz()
+        self.nnz_a
+    }
+
+    /// `A`'s pattern: the kept one, or K's own (see [`Self::refill`], which checks it).
+    fn pattern_of<'a>(
+        &'a self,
+        k: SparseColMatRef<'a, usize, f64>,
+    ) -> SymbolicSparseColMatRef<'a, usize> {
+        self.pattern.as_ref().map_or(k.symbolic(), |p| p.as_ref())
     }
 
     /// The lower triangle of `K − σM` on the union pattern (duplicates summed by argsort).
@@ -544,14 +593,14 @@ impl ShiftedSymbolic {
                     .zip(m.val())
                     .map(|(&kv, &mv)| kv - sigma * mv)
                     .collect();
-                return Ok(SparseColMat::new(self.pattern.clone(), vals));
+                return Ok(SparseColMat::new(owned_pattern(self.pattern_of(k)), vals));
             }
             Refill::Argsort(argsort) => argsort,
         };
         let mut vals = Vec::with_capacity(k.compute_nnz() + m.compute_nnz());
         lower_values(k, 1.0, &mut vals);
         lower_values(m, -sigma, &mut vals);
-        SparseColMat::new_from_argsort(self.pattern.clone(), argsort, &vals)
+        SparseColMat::new_from_argsort(owned_pattern(self.pattern_of(k)), argsort, &vals)
             .map_err(|e| EigenError::Factorization(format!("refill of K − σM: {e:?}")))
     }
 
@@ -575,9 +624,16 @@ impl ShiftedSymbolic {
         if let Some(argsort) = &self.argsort {
             return Ok(Refill::Argsort(argsort));
         }
-        // K and M on the pattern itself (checked when the analysis was made)
-        if m.compute_nnz() != self.nnz_k {
-            return Err(mismatch());
+        // K and M on one pattern, the analysed one: the values of A are k − σm entry by entry
+        let (ks, ms) = (k.symbolic(), m.symbolic());
+        let same = ms.col_ptr() == ks.col_ptr()
+            && ms.row_idx() == ks.row_idx()
+            && ks.col_nnz().is_none()
+            && ms.col_nnz().is_none();
+        if !same || pattern_hash(ks) != self.pattern_hash {
+            return Err(EigenError::Factorization(
+                "K and M are not on the pattern this analysis was made for".into(),
+            ));
         }
         Ok(Refill::Shared)
     }
@@ -618,7 +674,7 @@ impl ShiftedSymbolic {
         // diagonal of A in permuted order, for the pivot-ratio test
         let mut diag = vec![0.0f64; n];
         {
-            let s = self.pattern.as_ref();
+            let s = self.pattern_of(k);
             for (j, dj) in diag.iter_mut().enumerate() {
                 for p in s.col_range(j) {
                     if s.row_idx()[p] == j {
@@ -659,13 +715,11 @@ impl ShiftedSymbolic {
         let a = match &owned {
             Some(a) => a.as_ref(),
             None => {
-                shared = (0..self.pattern.compute_nnz())
-                    .map(|e| values.get(e))
-                    .collect();
-                SparseColMatRef::new(self.pattern.as_ref(), &shared)
+                shared = (0..self.nnz_a).map(|e| values.get(e)).collect();
+                SparseColMatRef::new(self.pattern_of(k), &shared)
             }
         };
-        let sym = self.full_symbolic()?;
+        let sym = self.full_symbolic(self.pattern_of(k))?;
         let mut req = vec![
             sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
             sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),

@@ -250,7 +250,7 @@ impl SplitSymbolic {
     /// symbolic Cholesky) took 0.21 s of the 0.95 s ordering phase, and with the split it was
     /// used for nothing else.
     pub(super) fn new(
-        pattern: &SymbolicSparseColMat<usize>,
+        pattern: SymbolicSparseColMatRef<'_, usize>,
         perm_fwd: &[usize],
     ) -> Result<Option<Self>, EigenError> {
         let n = perm_fwd.len();
@@ -261,7 +261,7 @@ impl SplitSymbolic {
         for (i, &f) in perm_fwd.iter().enumerate() {
             inv[f] = i;
         }
-        let parent = elimination_tree(pattern.as_ref(), &inv);
+        let parent = elimination_tree(pattern, &inv);
         let mut n_children = vec![0usize; n];
         let mut roots = Vec::new();
         for (col, &p) in parent.iter().enumerate() {
