@@ -458,17 +458,16 @@ fn shared_pattern_analysis_refuses_another_pattern_of_the_same_size() {
     };
     let (k2, m2) = (moved(&k), moved(&m));
     assert_eq!(k2.compute_nnz(), k.compute_nnz());
-    let err = sym
-        .factor(
-            k2.as_ref(),
-            m2.as_ref(),
-            0.0,
-            FactorKind::Ldlt,
-            1e-13,
-            Par::Seq,
-        )
-        .err()
-        .expect("another pattern is refused");
+    let Err(err) = sym.factor(
+        k2.as_ref(),
+        m2.as_ref(),
+        0.0,
+        FactorKind::Ldlt,
+        1e-13,
+        Par::Seq,
+    ) else {
+        panic!("another pattern is accepted");
+    };
     assert!(
         err.to_string().contains("not on the pattern"),
         "unexpected error: {err}"
