@@ -103,7 +103,9 @@ struct HalfSymbolic {
     /// For each stored entry of `pattern`, the index into the values of `A`'s lower triangle
     /// (the union pattern of [`super::ShiftedSymbolic`]): `B_h`'s values are a gather, with
     /// no sort and no copy of the pattern per factorisation.
-    gather: Vec<usize>,
+    /// (32-bit: `A` has fewer than 2³² stored entries, checked; 25 MB less per half on the
+    /// 37k cabinet than `usize`).
+    gather: Vec<u32>,
     symbolic: SymbolicCholesky<usize>,
     flops: f64,
     /// Position in `pattern` of the first separator diagonal entry `B_h[n_h, n_h]`, when the
@@ -540,11 +542,17 @@ impl HalfSymbolic {
         for c in 0..m {
             col_ptr[c + 1] += col_ptr[c];
         }
-        let mut entries = vec![(0usize, 0usize); nnz];
+        let too_many = || {
+            EigenError::Factorization(
+                "K − σM has 2³² or more stored entries: too many for the split factorisation"
+                    .into(),
+            )
+        };
+        let mut entries = vec![(0usize, 0u32); nnz];
         let mut next = col_ptr.clone();
         for (pairs, src) in parts {
             for (p, &e) in pairs.iter().zip(src) {
-                entries[next[p.col]] = (p.row, e);
+                entries[next[p.col]] = (p.row, u32::try_from(e).map_err(|_| too_many())?);
                 next[p.col] += 1;
             }
         }
@@ -559,7 +567,7 @@ impl HalfSymbolic {
                 ));
             }
         }
-        let (row_idx, gather): (Vec<usize>, Vec<usize>) = entries.into_iter().unzip();
+        let (row_idx, gather): (Vec<usize>, Vec<u32>) = entries.into_iter().unzip();
         let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
         let position = |row: usize, col: usize| -> Option<usize> {
             let range = pattern.col_range(col);
@@ -764,10 +772,12 @@ impl SplitSymbolic {
         let nh = half.pos.len();
         let ns = half.sep.len();
         let mut vals: Vec<f64> = match a_val {
-            Values::Of(a) => half.gather.iter().map(|&e| a[e]).collect(),
-            Values::Shifted { k, m, sigma } => {
-                half.gather.iter().map(|&e| k[e] - sigma * m[e]).collect()
-            }
+            Values::Of(a) => half.gather.iter().map(|&e| a[e as usize]).collect(),
+            Values::Shifted { k, m, sigma } => half
+                .gather
+                .iter()
+                .map(|&e| k[e as usize] - sigma * m[e as usize])
+                .collect(),
         };
         if let Some(k) = half.stop_at {
             vals[k] = f64::NAN;
