@@ -68,6 +68,10 @@ pub struct Assembler {
     /// `for j in 0..n { for i in j..n }` over the element's DOFs; `u32::MAX` where a DOF is
     /// fixed (and for entries whose global row is above the global column, mirrored).
     positions: Vec<u32>,
+    /// Stored entries of the pattern (kept by [`Assembler::release_maps`]).
+    nnz: usize,
+    /// The pattern and the maps were freed by [`Assembler::release_maps`].
+    released: bool,
 }
 
 /// What to assemble.
@@ -252,6 +256,8 @@ impl Assembler {
                 }
             });
         Ok(Assembler {
+            nnz: symbolic.row_idx().len(),
+            released: false,
             dofs,
             symbolic,
             offsets,
@@ -265,18 +271,41 @@ impl Assembler {
     }
 
     /// The lower-triangle pattern shared by K and M (every [`Operator`] and mass kind).
+    ///
+    /// # Panics
+    /// After [`Assembler::release_maps`].
     pub fn pattern(&self) -> faer::sparse::SymbolicSparseColMatRef<'_, usize> {
+        self.check_maps();
         self.symbolic.as_ref()
     }
 
     /// Stored entries of the pattern (lower triangle).
     pub fn nnz(&self) -> usize {
-        self.symbolic.row_idx().len()
+        self.nnz
+    }
+
+    /// Frees the pattern and the element scatter maps once K and M are assembled and nothing
+    /// more will be (the DOF numbering stays): 93 MB on the 37k cabinet, whose K and M hold
+    /// their own copies of the pattern. [`Assembler::assemble`], [`Assembler::assemble_pair`]
+    /// and [`Assembler::pattern`] panic afterwards.
+    pub fn release_maps(&mut self) {
+        self.symbolic = SymbolicSparseColMat::new_checked(0, 0, vec![0], None, Vec::new());
+        self.offsets = Vec::new();
+        self.positions = Vec::new();
+        self.released = true;
+    }
+
+    fn check_maps(&self) {
+        assert!(!self.released, "Assembler used after release_maps");
     }
 
     /// Assemble `op` for `model` (which must be the model the pattern was built for, or
     /// one with the same mesh and point-mass nodes) into the lower triangle.
+    ///
+    /// # Panics
+    /// After [`Assembler::release_maps`].
     pub fn assemble(&self, model: &ShellModel, op: Operator) -> SparseColMat<usize, f64> {
+        self.check_maps();
         let (k, m) = match op {
             Operator::Stiffness => self.fill(model, true, None),
             Operator::Mass(kind) => self.fill(model, false, Some(kind)),
@@ -296,6 +325,7 @@ impl Assembler {
         model: &ShellModel,
         mass: MassKind,
     ) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        self.check_maps();
         let (k, m) = self.fill(model, true, Some(mass));
         let (sk, sm) = rayon::join(|| self.symbolic.clone(), || self.symbolic.clone());
         (SparseColMat::new(sk, k), SparseColMat::new(sm, m))

@@ -405,3 +405,31 @@ fn block_product_does_not_depend_on_threads_on_a_large_matrix() {
         assert!((y0[(i, 0)] - seq[(i, 0)]).abs() <= 1e-14 * scale);
     }
 }
+
+/// `assemble_system_analysed_once` frees the assembler's pattern and scatter maps: K, M, the
+/// DOF numbering and the counts are those of the system that keeps them, and a further
+/// assembly is refused loudly rather than read from freed maps.
+#[test]
+fn released_assembler_keeps_the_system_and_refuses_to_assemble_again() {
+    let model = cabinet_2k(true);
+    let fixes = [Fix::parse("feet").unwrap()];
+    let ordering = fem::eigen::Ordering::Metis;
+    let kept =
+        fem::modal::assemble_system_analysed(&model, &fixes, MassKind::Consistent, &ordering)
+            .unwrap();
+    let once =
+        fem::modal::assemble_system_analysed_once(&model, &fixes, MassKind::Consistent, &ordering)
+            .unwrap();
+    assert_eq!(bits(&kept.k), bits(&once.k));
+    assert_eq!(bits(&kept.m), bits(&once.m));
+    same_structure(&kept.k, &once.k);
+    assert_eq!(kept.assembler.n(), once.assembler.n());
+    assert_eq!(kept.assembler.nnz(), once.assembler.nnz());
+    assert_eq!(kept.assembler.dofs.full, once.assembler.dofs.full);
+    let again = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        once.assembler.assemble(&model, Operator::Stiffness)
+    }));
+    assert!(again.is_err(), "assembly after release_maps must panic");
+    let k = kept.assembler.assemble(&model, Operator::Stiffness);
+    assert_eq!(bits(&k), bits(&kept.k));
+}

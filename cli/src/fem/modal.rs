@@ -11,7 +11,9 @@ use coupling::units::{Kind, parse};
 use fem::constraint::Fix;
 use fem::element::{MassKind, Material, PointMass, ShellSection};
 use fem::io::msh::read_msh;
-use fem::modal::{ModalOptions, ModalResult, System, assemble_system_analysed, modal_with_system};
+use fem::modal::{
+    ModalOptions, ModalResult, System, assemble_system_analysed_once, modal_with_system,
+};
 use fem::model::{ShellModel, ShellModelBuilder, WARPING_LIMIT};
 
 use super::sidecar;
@@ -226,7 +228,8 @@ pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     // the ordering and symbolic analysis run beside the assembly (they read only the pattern)
-    let sys = assemble_system_analysed(&s.model, &opts.fixes, opts.mass, &opts.eigen.ordering)?;
+    let sys =
+        assemble_system_analysed_once(&s.model, &opts.fixes, opts.mass, &opts.eigen.ordering)?;
     if let Some(dir) = &a.mtx {
         export_mtx(&s.model, &sys, dir)?;
     }
