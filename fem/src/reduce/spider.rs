@@ -19,7 +19,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::Point3;
 
 use super::{InterfaceLocation, InterfacePoint, ReduceError};
-use crate::assembly::{Assembler, Operator};
+use crate::assembly::Assembler;
 use crate::constraint::{Fix, fixed_dofs};
 use crate::element::MassKind;
 use crate::model::ShellModel;
@@ -244,10 +244,10 @@ impl InterfaceSystem {
             points: resolved,
             n,
         };
-        let (k, m) = rayon::join(
-            || sys.assembler.assemble(model, Operator::Stiffness),
-            || sys.assembler.assemble(model, Operator::Mass(mass)),
-        );
+        // K and M in one pass over the elements, then the assembler's pattern and scatter
+        // maps are freed: nothing more is assembled (93 MB on the 37k cabinet)
+        let (k, m) = sys.assembler.assemble_pair(model, mass);
+        sys.assembler.release_maps();
         let extra: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> = points
             .iter()
             .zip(&sys.boundary_start)
@@ -399,6 +399,7 @@ impl InterfaceSystem {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::assembly::Operator;
     use crate::element::{Material, PointMass, ShellSection};
     use crate::model::ShellModelBuilder;
 
@@ -420,8 +421,10 @@ mod tests {
             .collect();
         let feet = vec![Fix::parse("feet").unwrap()];
         let sys = InterfaceSystem::new(&model, &pts, &feet, MassKind::Consistent).unwrap();
-        let m0 = sys
-            .assembler
+        // the same free DOFs as the system's (its own assembler has freed its maps)
+        let fixed = fixed_dofs(&model.mesh, &feet).unwrap();
+        let m0 = Assembler::new(&model, &fixed)
+            .unwrap()
             .assemble(&model, Operator::Mass(MassKind::Consistent));
         let extra: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> = sys
             .boundary_start
