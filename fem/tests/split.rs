@@ -484,3 +484,40 @@ fn shared_pattern_analysis_refuses_another_pattern_of_the_same_size() {
         .expect("the analysed pencil factors");
     assert_eq!(f.inertia().negative, 0);
 }
+
+/// The Ritz refinement locks the pairs already below the residual target and refines the
+/// others against them: on the 2k cabinet with a loose Lanczos tolerance (so that some pairs
+/// need refinement and some do not) the modes equal those of a tight solve to 1e-9, every
+/// residual meets the target, and the vectors stay M-orthonormal to 1e-13: 1.9e-15 here, and
+/// 4.9e-13 at tolerance 1e-5 when the refined vectors are not M-orthogonalised against the
+/// locked ones (they keep small components along lower modes).
+#[test]
+fn loose_tolerance_refinement_keeps_the_modes_and_their_m_orthonormality() {
+    let (k, m) = cabinet("cabinet_2k");
+    let tight = fem::eigen::solve_sparse(k.as_ref(), m.as_ref(), &EigenParams::default()).unwrap();
+    for tolerance in [1e-5, 1e-6] {
+        let p = EigenParams {
+            n_modes: 12,
+            tolerance,
+            ..EigenParams::default()
+        };
+        let loose = fem::eigen::solve_sparse(k.as_ref(), m.as_ref(), &p).unwrap();
+        for (i, (a, b)) in tight.eigenvalues.iter().zip(&loose.eigenvalues).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-9 * a.abs(),
+                "tolerance {tolerance:e}, mode {i}: {a} vs {b}"
+            );
+        }
+        for (i, r) in loose.relative_residuals.iter().enumerate() {
+            assert!(
+                *r <= 1e-8,
+                "tolerance {tolerance:e}, mode {i}: residual {r:e}"
+            );
+        }
+        let c = loose.vectors.ncols();
+        let mp = fem::eigen::sym_lower_mul(m.as_ref(), loose.vectors.as_ref(), Par::Seq);
+        let g = loose.vectors.transpose() * &mp;
+        let err = (&g - Mat::<f64>::identity(c, c)).norm_max();
+        assert!(err <= 1e-13, "tolerance {tolerance:e}: ΦᵀMΦ − I = {err:e}");
+    }
+}

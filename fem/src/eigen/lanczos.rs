@@ -23,8 +23,10 @@
 //! contain every eigenvalue below σ (the inertia of the first factorisation), `n_modes` elastic
 //! ones (`|λ| > rigid_tolerance·s`), any eigenvalues clustered with the last of them, and one
 //! more (a guard). The reported pairs get Rayleigh quotients `λ = φᵀKφ` and their true relative
-//! residuals are checked against `residual_target`; if one misses, the tolerance is tightened
-//! 100× and the iteration goes on. Finally `K − σ_c M` is factored at `σ_c` halfway between the
+//! residuals are checked against `residual_target`. The pairs that miss it get up to three
+//! steps of block inverse iteration with a Rayleigh–Ritz step on their span (Bathe, *Finite
+//! Element Procedures*, §11.6), M-orthogonalised against the pairs that meet it, which are
+//! locked; if one still misses, the tolerance is tightened 100× and the iteration goes on. Finally `K − σ_c M` is factored at `σ_c` halfway between the
 //! highest reported eigenvalue and the guard, and its negative pivot count must equal the
 //! number reported.
 //!
@@ -42,6 +44,8 @@
 //! | `Par::rayon(0)` for factorisation, solves and products | −30 % on 2 cores (quiet) | under load 2× slower (factor 16.3 s vs 9.5 s): kept `Par::Seq` |
 //! | Sturm factorisation by LDLᵀ or LLᵀ-speed kernels instead of LBLᵀ | −10 % of one factorisation | LLᵀ 3.72 s, LBLᵀ 4.17 s, LDLᵀ 3.64 s: not changed (LBLᵀ kept for a robust inertia) |
 //! | block size 4 with the AVX-512 solve kernels (later session, quiet host) | fewer vectors | clamped: 70 instead of 90 solves, iteration 2.39–2.66 s against 2.90–3.08 s (three pairs); free–free 2.86–3.50 against 2.97–3.68 s; the 37k reduction and the 150k cabinet within noise: kept 6 (a block narrower than a multiplicity, such as the six rigid-body modes, leaves the rest to rounding) |
+//! | free–free basis sized with the six rigid-body modes counted in `nev` (`fem modal`, 84 instead of 60 columns; later session) | no thick restart | 37k free–free: 102 → 96 solves, restarts 2 → 0, Lanczos 2.73–3.91 → 2.53–3.74 s (four interleaved pairs), basis +85 MB |
+//! | Ritz refinement of the pairs above the residual target only, the others locked and the refined ones M-orthogonalised against them (later session) | fewer solves and products | 37k clamped: 90 → 87 solves (3 of 6 pairs refined) |
 //! | shift inside the wanted cluster (`eigen_bench --shift-hz F`, one run each) | faster convergence | σ at 50 Hz: 66 solves, at 60.5 Hz (just above the 6th mode, 59.7 Hz): 78, against 90 at σ = 0; above the 6th mode the iteration's own inertia would be the Sturm count, one factorisation fewer. Not adopted: it needs an estimate of the 6th eigenvalue before the first factorisation |
 //!
 //! Craig–Bampton of `cabinet_10k` (58,944 interior DOFs, 20 fixed-interface modes at σ = 0,
@@ -57,6 +61,7 @@
 //! | basis 5·nev (Craig–Bampton only) | no thick restart | restarts 1 → 0, same 146 solves |
 //! | tolerance 1e-6 instead of 1e-8 | fewer solves | more: 206 (the true residual then misses 1e-8, refinement and a restart follow): kept 1e-8 |
 //! | block size 8 / 10 / 12 | fewer passes over L | 168 / 190 / 212 solves, no faster: kept 6 |
+//! | Ritz refinement of the pairs above the residual target only (3 of 20 on the 37k; later session, `reduce_bench meshes/cabinet_37k.msh`) | −17 solves | 37k: 146 → 129 right-hand sides, iteration 4.46–4.72 → 3.78–4.34 s, Ritz phase 0.68–0.80 → 0.44–0.49 s (three interleaved pairs) |
 
 use std::time::{Duration, Instant};
 
@@ -819,19 +824,81 @@ where
                     }
                 }
                 refine_steps += 1;
-                let mut x = mp.clone();
+                // Only the pairs above their limit are refined; the others are locked. The
+                // locked pairs go first (the columns of φ and Mφ reordered in place) and the new
+                // vectors are M-orthogonalised against them, twice, before the Rayleigh–Ritz
+                // step: inverse iteration amplifies their small components along lower modes,
+                // which a Rayleigh–Ritz step on the new vectors alone could not remove. On the
+                // 37k cabinet 3 of 6 pairs (`fem modal`) and 3 of 20 (`fem reduce`) need it.
+                let limit = |i: usize| {
+                    params
+                        .residual_target
+                        .max(floors.get(i).copied().unwrap_or(0.0))
+                };
+                let mut order: Vec<usize> = (0..count).filter(|&i| res[i] <= limit(i)).collect();
+                let n_locked = order.len();
+                order.extend((0..count).filter(|&i| res[i] > limit(i)));
+                let n_new = count - n_locked;
+                let reorder = |idx: &[usize], v: &mut Vec<f64>| {
+                    *v = idx.iter().map(|&i| v[i]).collect();
+                };
+                for a in [&mut phi, &mut mp] {
+                    tall::permute_cols_in_place(a.as_mut(), &order);
+                }
+                reorder(&order, &mut lambda);
+                reorder(&order, &mut res);
+                let mut x = mp.subcols(n_locked, n_new).to_owned();
                 ctx.solve(x.as_mut());
-                if let Some((l2, p2, kp2, mp2)) = rayleigh_ritz(k, m, x, ctx.par) {
-                    ctx.matvecs += 2 * count;
+                for _ in 0..2 {
+                    tall::project(
+                        phi.subcols(0, n_locked),
+                        mp.subcols(0, n_locked),
+                        x.as_mut(),
+                    );
+                }
+                let refined = rayleigh_ritz(k, m, x, ctx.par).and_then(|(l2, p2, kp2, mp2)| {
+                    ctx.matvecs += 2 * n_new;
                     let nr2 = l2.iter().filter(|l| l.abs() <= rigid_thr).count();
                     let r2 = residuals_from(kp2.as_ref(), mp2.as_ref(), &l2, nr2, scale);
                     let w2 = r2.iter().copied().fold(0.0, f64::max);
-                    if w2 >= worst_residual {
-                        break;
+                    let w_locked = res[..n_locked].iter().copied().fold(0.0, f64::max);
+                    (w2.max(w_locked) < worst_residual).then_some((
+                        l2,
+                        p2,
+                        mp2,
+                        r2,
+                        w2.max(w_locked),
+                    ))
+                });
+                // back to ascending eigenvalues: the refined order, or exactly the one before
+                let improved = refined.is_some();
+                let back: Vec<usize> = match refined {
+                    Some((l2, p2, mp2, r2, w)) => {
+                        phi.subcols_mut(n_locked, n_new).copy_from(&p2);
+                        mp.subcols_mut(n_locked, n_new).copy_from(&mp2);
+                        lambda[n_locked..].copy_from_slice(&l2);
+                        res[n_locked..].copy_from_slice(&r2);
+                        worst_residual = w;
+                        floors.clear();
+                        let mut idx: Vec<usize> = (0..count).collect();
+                        idx.sort_by(|&a, &c| lambda[a].total_cmp(&lambda[c]));
+                        idx
                     }
-                    (lambda, phi, mp, n_rigid, res, worst_residual) = (l2, p2, mp2, nr2, r2, w2);
-                    floors.clear();
-                } else {
+                    None => {
+                        let mut inv = vec![0usize; count];
+                        for (c, &i) in order.iter().enumerate() {
+                            inv[i] = c;
+                        }
+                        inv
+                    }
+                };
+                for a in [&mut phi, &mut mp] {
+                    tall::permute_cols_in_place(a.as_mut(), &back);
+                }
+                reorder(&back, &mut lambda);
+                reorder(&back, &mut res);
+                n_rigid = lambda.iter().filter(|l| l.abs() <= rigid_thr).count();
+                if !improved {
                     break;
                 }
             }
