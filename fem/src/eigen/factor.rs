@@ -608,7 +608,8 @@ impl ShiftedSymbolic {
     /// `M` share it (no copy of the pattern is needed), else by the argsort.
     ///
     /// # Errors
-    /// [`EigenError::DimensionMismatch`] if `K`/`M` are not those of the analysis.
+    /// [`EigenError::DimensionMismatch`] if `K`/`M` do not have the analysis' size or entry
+    /// count; [`EigenError::Factorization`] if they do but are not on its pattern.
     fn refill(
         &self,
         k: SparseColMatRef<'_, usize, f64>,
