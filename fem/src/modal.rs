@@ -256,8 +256,8 @@ pub fn modal_with_system(
         // The six rigid-body modes converge in the first steps and then hold six columns of
         // the basis: size it as the solver's default (`4·nev + b`) with them counted in `nev`.
         // On the 37k cabinet free–free: 2 thick restarts and 102 solves with the default 60
-        // columns, none and 96 with 84, iteration 3.7–3.9 s → 3.0–3.3 s (two pairs,
-        // `eigen_bench --basis`); the basis holds 85 MB more.
+        // columns, none and 96 with 84; Lanczos 2.73–3.91 s → 2.53–3.74 s (`fem modal`, four
+        // interleaved pairs); the basis holds 85 MB more.
         let nev = params.n_modes + 7 + RIGID_BODY_MODES;
         params.max_basis = params.max_basis.or(Some(4 * nev + params.block_size));
     }
