@@ -771,14 +771,7 @@ impl SplitSymbolic {
         let half = &self.halves[h];
         let nh = half.pos.len();
         let ns = half.sep.len();
-        let mut vals: Vec<f64> = match a_val {
-            Values::Of(a) => half.gather.iter().map(|&e| a[e as usize]).collect(),
-            Values::Shifted { k, m, sigma } => half
-                .gather
-                .iter()
-                .map(|&e| k[e as usize] - sigma * m[e as usize])
-                .collect(),
-        };
+        let mut vals: Vec<f64> = half.gather.iter().map(|&e| a_val.get(e as usize)).collect();
         if let Some(k) = half.stop_at {
             vals[k] = f64::NAN;
         }
