@@ -659,8 +659,21 @@ enum DenseSchur {
 /// A half's solve block and scratch, kept between solves.
 #[derive(Debug, Default)]
 struct SolveBuffers {
+    /// The block's rows from `off` on, `ld` values each ([`trisolve::row_stride`]); `off`
+    /// puts the first row on a 64-byte boundary, so a padded row is one cache line.
     x: Vec<f64>,
+    off: usize,
+    ld: usize,
     work: Vec<f64>,
+}
+
+impl SolveBuffers {
+    fn rows(&self) -> &[f64] {
+        &self.x[self.off..]
+    }
+    fn rows_mut(&mut self) -> &mut [f64] {
+        &mut self.x[self.off..]
+    }
 }
 
 /// A split numeric factorisation.
@@ -1153,24 +1166,29 @@ impl SplitSymbolic {
         f: &SplitFactor,
         rhs: MatRef<'_, f64>,
         perm_fwd: &[usize],
-        x: &mut Vec<f64>,
-        work: &mut Vec<f64>,
+        buf: &mut SolveBuffers,
     ) {
         let half = &self.halves[h];
         let nh = half.pos.len();
         let rows = nh + half.sep.len();
         let k = rhs.ncols();
-        // by rows (`x[i·k + j]`); every entry is written before it is read (no zero-filled
-        // pages faulted twice)
+        let ld = trisolve::row_stride(k);
+        // by rows (`x[i·ld + j]`, zero padding); every entry is written before it is read (no
+        // zero-filled pages faulted twice)
+        let x = &mut buf.x;
         x.clear();
-        x.reserve(rows * k);
+        x.reserve(rows * ld + 8);
+        let off = x.as_ptr().align_offset(64).min(7);
+        x.resize(off, 0.0);
         for &p in &half.pos {
             let src = perm_fwd[p];
-            x.extend((0..k).map(|j| rhs[(src, j)]));
+            x.extend((0..ld).map(|j| if j < k { rhs[(src, j)] } else { 0.0 }));
         }
-        x.resize(rows * k, 0.0);
-        let mut blk = trisolve::Block { x, k };
-        trisolve::forward(&self.panels(h, f), nh, f.ldlt, &mut blk, work);
+        x.resize(off + rows * ld, 0.0);
+        (buf.off, buf.ld) = (off, ld);
+        let x = &mut buf.x[off..];
+        let mut blk = trisolve::Block { x, k, ld };
+        trisolve::forward(&self.panels(h, f), nh, f.ldlt, &mut blk, &mut buf.work);
         if f.ldlt {
             let s = half.sn();
             let (begin, end, cpv, nps) = (
@@ -1193,8 +1211,8 @@ impl SplitSymbolic {
                     }
                 }
             }
-            for (row, dj) in x.chunks_exact_mut(k).zip(&d) {
-                for xi in row {
+            for (row, dj) in buf.rows_mut().chunks_exact_mut(ld).zip(&d) {
+                for xi in &mut row[..k] {
                     *xi /= dj;
                 }
             }
@@ -1202,11 +1220,13 @@ impl SplitSymbolic {
     }
 
     /// Backward pass of half `h` on `x = [D_h⁻¹ y_h; x_S]`: leaves `[x_h; x_S]`.
-    fn backward(&self, h: usize, f: &SplitFactor, k: usize, x: &mut [f64], work: &mut Vec<f64>) {
+    fn backward(&self, h: usize, f: &SplitFactor, k: usize, buf: &mut SolveBuffers) {
         let half = &self.halves[h];
         let nh = half.pos.len();
-        let mut blk = trisolve::Block { x, k };
-        trisolve::backward(&self.panels(h, f), nh, f.ldlt, &mut blk, work);
+        let ld = buf.ld;
+        let x = &mut buf.x[buf.off..];
+        let mut blk = trisolve::Block { x, k, ld };
+        trisolve::backward(&self.panels(h, f), nh, f.ldlt, &mut blk, &mut buf.work);
     }
 
     /// Overwrites `rhs` (`n × k`, original DOF order) with `A⁻¹ rhs` (block formulas in the
@@ -1231,15 +1251,16 @@ impl SplitSymbolic {
         {
             let r = rhs.rb();
             rayon::join(
-                || self.forward(0, f, r, perm_fwd, &mut b0.x, &mut b0.work),
-                || self.forward(1, f, r, perm_fwd, &mut b1.x, &mut b1.work),
+                || self.forward(0, f, r, perm_fwd, b0),
+                || self.forward(1, f, r, perm_fwd, b1),
             );
         }
         let (n0, n1) = (self.halves[0].pos.len(), self.halves[1].pos.len());
+        let ld = b0.ld;
         let mut xs = Mat::<f64>::from_fn(ns, k, |i, j| rhs[(perm_fwd[off + i], j)]);
-        for (h, x, nh) in [(0, &b0.x, n0), (1, &b1.x, n1)] {
-            for (row, &si) in x[nh * k..].chunks_exact(k).zip(&self.halves[h].sep) {
-                for (j, &v) in row.iter().enumerate() {
+        for (h, x, nh) in [(0, b0.rows(), n0), (1, b1.rows(), n1)] {
+            for (row, &si) in x[nh * ld..].chunks_exact(ld).zip(&self.halves[h].sep) {
+                for (j, &v) in row[..k].iter().enumerate() {
                     xs[(si, j)] += v;
                 }
             }
@@ -1275,21 +1296,18 @@ impl SplitSymbolic {
                 )
             }
         }
-        for (h, x, nh) in [(0, &mut b0.x, n0), (1, &mut b1.x, n1)] {
-            for (row, &si) in x[nh * k..].chunks_exact_mut(k).zip(&self.halves[h].sep) {
-                for (j, v) in row.iter_mut().enumerate() {
+        for (h, x, nh) in [(0, b0.rows_mut(), n0), (1, b1.rows_mut(), n1)] {
+            for (row, &si) in x[nh * ld..].chunks_exact_mut(ld).zip(&self.halves[h].sep) {
+                for (j, v) in row[..k].iter_mut().enumerate() {
                     *v = xs[(si, j)];
                 }
             }
         }
-        rayon::join(
-            || self.backward(0, f, k, &mut b0.x, &mut b0.work),
-            || self.backward(1, f, k, &mut b1.x, &mut b1.work),
-        );
-        for (h, x) in [(0, &b0.x), (1, &b1.x)] {
-            for (row, &p) in x.chunks_exact(k).zip(&self.halves[h].pos) {
+        rayon::join(|| self.backward(0, f, k, b0), || self.backward(1, f, k, b1));
+        for (h, x) in [(0, b0.rows()), (1, b1.rows())] {
+            for (row, &p) in x.chunks_exact(ld).zip(&self.halves[h].pos) {
                 let dest = perm_fwd[p];
-                for (j, &v) in row.iter().enumerate() {
+                for (j, &v) in row[..k].iter().enumerate() {
                     rhs[(dest, j)] = v;
                 }
             }

@@ -26,6 +26,19 @@
 //!   1.44–1.70 s (four pairs): the solves are mostly bound by streaming the factor.
 //! - Above 12 right-hand sides the arithmetic dominates and panels of 16 or more columns go to
 //!   faer's packed kernels instead ([`use_dense_kernels`]).
+//! - From 3 to 8 right-hand sides (the Lanczos blocks) every panel goes to the row kernels
+//!   ([`rows`], AVX-512F): the block's rows are padded to 8 values, one cache line and one
+//!   register each ([`row_stride`]), the panel is read once by broadcasts, and the pattern
+//!   rows are updated or read in place, with no workspace. Timed per panel width on the 37k
+//!   cabinet's halves (6 right-hand sides, CPU ms of both halves, forward + backward), the
+//!   column kernels spent 66 ms on the single-node panels (≤ 6 columns, 10 % of the values)
+//!   and 53 ms on those of 7–32 columns (15 %), where the row kernels spend 21 and 21 ms; over
+//!   64 columns they are faster too (102 → 65 ms). The isolated 6-column solve went from
+//!   86–94 to 70–75 ms (three interleaved pairs, quiet host; 8 columns cost the same as 6),
+//!   the Lanczos solves of the 37k cabinet (`eigen_bench meshes/cabinet_37k.msh --fix feet`,
+//!   87 right-hand sides) from 1.69–2.11 to 1.52–1.61 s (three pairs, loaded host). With 1
+//!   or 2 right-hand sides the register is mostly empty and the column kernels stay faster
+//!   (48 against 67 ms for one). Software prefetching of the panel columns gained nothing.
 //!
 //! Measured on the 37k cabinet (`eigen_bench meshes/cabinet_37k.msh --fix feet --factor-only
 //! --split --solve-only --repeat 7`, two interleaved pairs against faer's kernels per
@@ -59,10 +72,19 @@ pub(super) struct Panels<'a> {
 /// row instead of `k` (by columns, 6 columns of the 37k cabinet's half span 5 MB, beyond the
 /// second-level cache, and the scatter cost as much as the products).
 pub(super) struct Block<'a> {
-    /// The values, `x[i·k + j]`.
+    /// The values, `x[i·ld + j]` for `j < k` (the lanes `k..ld` of a row are zero).
     pub x: &'a mut [f64],
     /// Number of right-hand sides.
     pub k: usize,
+    /// Row stride, `≥ k`: [`row_stride`] pads rows of up to 8 values to 8, one 64-byte
+    /// cache line each, so the row kernels move whole registers.
+    pub ld: usize,
+}
+
+/// The row stride for `k` right-hand sides: 8 (a full register and cache line) if the row
+/// kernels take `k`, else `k`.
+pub(super) fn row_stride(k: usize) -> usize {
+    if rows::takes(k) { rows::MAX_RHS } else { k }
 }
 
 /// One supernode's panel: `nc` columns of `nr` rows.
@@ -112,13 +134,29 @@ pub(super) fn forward(
     b: &mut Block<'_>,
     w: &mut Vec<f64>,
 ) {
-    let k = b.k;
+    forward_on(p, limit, unit, b, w, rows::takes(b.k));
+}
+
+/// [`forward`], with the row kernels if `by_rows` (which needs [`rows::takes`]).
+fn forward_on(
+    p: &Panels<'_>,
+    limit: usize,
+    unit: bool,
+    b: &mut Block<'_>,
+    w: &mut Vec<f64>,
+    by_rows: bool,
+) {
+    let (k, ld) = (b.k, b.ld);
     let mut coef = [0.0f64; Q * 64];
     for sn in 0..p.begin.len() {
         if p.begin[sn] >= limit {
             break;
         }
         let pan = p.panel(sn);
+        if by_rows {
+            rows::forward(&pan, unit, b);
+            continue;
+        }
         if use_dense_kernels(&pan, k) {
             forward_dense(&pan, unit, b, w);
             continue;
@@ -126,7 +164,7 @@ pub(super) fn forward(
         let (f, nc, nr) = (pan.first, pan.nc, pan.nr);
         w.clear();
         w.resize(nr * k, 0.0);
-        gather_rows(&b.x[f * k..(f + nc) * k], k, w, nr, 0);
+        gather_rows(&b.x[f * ld..(f + nc) * ld], k, ld, w, nr);
         let mut c = 0;
         while c < nc {
             let q = (nc - c).min(Q);
@@ -167,9 +205,9 @@ pub(super) fn forward(
             }
             c += q;
         }
-        scatter_rows(w, nr, &mut b.x[f * k..(f + nc) * k], k);
+        scatter_rows(w, nr, &mut b.x[f * ld..(f + nc) * ld], k, ld);
         for (i, &r) in pan.pattern.iter().enumerate() {
-            for (j, x) in b.x[r * k..(r + 1) * k].iter_mut().enumerate() {
+            for (j, x) in b.x[r * ld..r * ld + k].iter_mut().enumerate() {
                 *x += w[j * nr + nc + i];
             }
         }
@@ -189,13 +227,29 @@ pub(super) fn backward(
     b: &mut Block<'_>,
     w: &mut Vec<f64>,
 ) {
-    let k = b.k;
+    backward_on(p, limit, unit, b, w, rows::takes(b.k));
+}
+
+/// [`backward`], with the row kernels if `by_rows` (which needs [`rows::takes`]).
+fn backward_on(
+    p: &Panels<'_>,
+    limit: usize,
+    unit: bool,
+    b: &mut Block<'_>,
+    w: &mut Vec<f64>,
+    by_rows: bool,
+) {
+    let (k, ld) = (b.k, b.ld);
     let mut d = Vec::new();
     for sn in (0..p.begin.len()).rev() {
         if p.begin[sn] >= limit {
             continue;
         }
         let pan = p.panel(sn);
+        if by_rows {
+            rows::backward(&pan, unit, b);
+            continue;
+        }
         if use_dense_kernels(&pan, k) {
             backward_dense(&pan, unit, b, w);
             continue;
@@ -203,9 +257,9 @@ pub(super) fn backward(
         let (f, nc, nr) = (pan.first, pan.nc, pan.nr);
         w.clear();
         w.resize(nr * k, 0.0);
-        gather_rows(&b.x[f * k..(f + nc) * k], k, w, nr, 0);
+        gather_rows(&b.x[f * ld..(f + nc) * ld], k, ld, w, nr);
         for (i, &r) in pan.pattern.iter().enumerate() {
-            for (j, &x) in b.x[r * k..(r + 1) * k].iter().enumerate() {
+            for (j, &x) in b.x[r * ld..r * ld + k].iter().enumerate() {
                 w[j * nr + nc + i] = x;
             }
         }
@@ -237,7 +291,7 @@ pub(super) fn backward(
             }
             c = s;
         }
-        scatter_rows(w, nr, &mut b.x[f * k..(f + nc) * k], k);
+        scatter_rows(w, nr, &mut b.x[f * ld..(f + nc) * ld], k, ld);
     }
 }
 
@@ -250,6 +304,15 @@ fn use_dense_kernels(pan: &Panel<'_>, k: usize) -> bool {
     k > DENSE_MIN_RHS && pan.nc >= 16
 }
 
+/// The dense paths view the rows as a row-major matrix: they need `ld = k`, which
+/// [`row_stride`] gives above 8 right-hand sides.
+fn assert_unpadded(b: &Block<'_>) {
+    assert_eq!(
+        b.ld, b.k,
+        "padded rows reach the dense path only above 8 right-hand sides"
+    );
+}
+
 /// Right-hand sides above which large panels use faer's dense kernels.
 const DENSE_MIN_RHS: usize = 12;
 
@@ -257,6 +320,7 @@ const DENSE_MIN_RHS: usize = 12;
 /// L_bot x_top` (the rows of `x` are a row-major view).
 fn forward_dense(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>, w: &mut Vec<f64>) {
     use faer::linalg::{matmul::matmul, triangular_solve as ts};
+    assert_unpadded(b);
     let (f, nc, nr, k) = (pan.first, pan.nc, pan.nr, b.k);
     let np = nr - nc;
     let l = faer::MatRef::from_column_major_slice(pan.vals, nr, nc);
@@ -292,6 +356,7 @@ fn forward_dense(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>, w: &mut Vec<f64
 /// `x_top ← L_top⁻ᵀ x_top`.
 fn backward_dense(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>, w: &mut Vec<f64>) {
     use faer::linalg::{matmul::matmul, triangular_solve as ts};
+    assert_unpadded(b);
     let (f, nc, nr, k) = (pan.first, pan.nc, pan.nr, b.k);
     let np = nr - nc;
     let l = faer::MatRef::from_column_major_slice(pan.vals, nr, nc);
@@ -322,20 +387,318 @@ fn backward_dense(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>, w: &mut Vec<f6
     }
 }
 
-/// `w[j·ld + from + i] = x[i·k + j]` for the rows `i` of `x` (by rows, `k` per row).
-fn gather_rows(x: &[f64], k: usize, w: &mut [f64], ld: usize, from: usize) {
-    for (i, row) in x.chunks_exact(k).enumerate() {
-        for (j, &v) in row.iter().enumerate() {
-            w[j * ld + from + i] = v;
+/// `w[j·nr + i] = x[i·ld + j]` for the rows `i` of `x` (by rows of stride `ld`, `k` values).
+fn gather_rows(x: &[f64], k: usize, ld: usize, w: &mut [f64], nr: usize) {
+    for (i, row) in x.chunks_exact(ld).enumerate() {
+        for (j, &v) in row[..k].iter().enumerate() {
+            w[j * nr + i] = v;
         }
     }
 }
 
-/// `x[i·k + j] = w[j·ld + i]` for the rows `i` of `x`.
-fn scatter_rows(w: &[f64], ld: usize, x: &mut [f64], k: usize) {
-    for (i, row) in x.chunks_exact_mut(k).enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = w[j * ld + i];
+/// `x[i·ld + j] = w[j·nr + i]` for the rows `i` of `x`.
+fn scatter_rows(w: &[f64], nr: usize, x: &mut [f64], k: usize, ld: usize) {
+    for (i, row) in x.chunks_exact_mut(ld).enumerate() {
+        for (j, v) in row[..k].iter_mut().enumerate() {
+            *v = w[j * nr + i];
+        }
+    }
+}
+
+/// Row kernels for up to [`rows::MAX_RHS`] right-hand sides (the Lanczos blocks): one
+/// 512-bit register holds a row's right-hand sides, so the panel is read once, by
+/// broadcasts, and the rows of the pattern are updated (forward) or read (backward) in place
+/// in the block, with no gather into a workspace and no transposition. The columns go in
+/// groups of up to 8, whose solved top rows (forward) or accumulators (backward) stay in
+/// registers while the group's pattern rows stream past. Rows padded to 8 values
+/// ([`row_stride`]) are moved as whole registers; unpadded ones through lane masks.
+mod rows {
+    use super::{Block, Panel};
+
+    /// Right-hand sides per register (eight f64 lanes).
+    pub(super) const MAX_RHS: usize = 8;
+    /// Fewest right-hand sides taken: with one or two the register is mostly empty and the
+    /// column kernels, vectorised over rows, are faster (see the module docs).
+    pub(super) const MIN_RHS: usize = 3;
+
+    /// Whether this processor has the row kernels (AVX-512F).
+    pub(super) fn available() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx512f")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+
+    /// Whether the row kernels take `k` right-hand sides (on this processor).
+    pub(super) fn takes(k: usize) -> bool {
+        (MIN_RHS..=MAX_RHS).contains(&k) && available()
+    }
+
+    /// The forward step of one panel (see [`super::forward`]); the caller checked
+    /// [`takes`].
+    pub(super) fn forward(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>) {
+        check(pan, b);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: AVX-512F is available (the caller checked `takes`); `check` asserted
+        // that every row the kernel touches lies in `b.x` and that the panel holds nr × nc
+        // values.
+        unsafe {
+            if b.ld == MAX_RHS {
+                avx512::forward::<true>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+            } else {
+                avx512::forward::<false>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+            }
+        }
+    }
+
+    /// The backward step of one panel (see [`super::backward`]); as [`forward`].
+    pub(super) fn backward(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>) {
+        check(pan, b);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `forward`.
+        unsafe {
+            if b.ld == MAX_RHS {
+                avx512::backward::<true>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+            } else {
+                avx512::backward::<false>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+            }
+        }
+    }
+
+    fn check(pan: &Panel<'_>, b: &Block<'_>) {
+        assert!((1..=MAX_RHS).contains(&b.k) && (b.ld == b.k || b.ld == MAX_RHS));
+        assert!(pan.vals.len() >= pan.nr * pan.nc && pan.nr == pan.nc + pan.pattern.len());
+        let rows = b.x.len() / b.ld;
+        assert!(pan.first + pan.nc <= rows && pan.pattern.iter().all(|&r| r < rows));
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    mod avx512 {
+        use super::super::Panel;
+        use std::arch::x86_64::*;
+
+        /// Panels up to this width keep their top rows on the stack.
+        const STACK_COLS: usize = 64;
+
+        /// `nc` zeroed registers' worth of memory for a panel's top rows.
+        fn top_rows<'a>(
+            stack: &'a mut [__m512d; STACK_COLS],
+            heap: &'a mut Vec<__m512d>,
+            nc: usize,
+        ) -> &'a mut [__m512d] {
+            if nc <= STACK_COLS {
+                &mut stack[..nc]
+            } else {
+                // SAFETY: an all-zero __m512d is a valid value (0.0 in every lane)
+                heap.resize(nc, unsafe { std::mem::zeroed() });
+                &mut heap[..]
+            }
+        }
+
+        /// Row `r` of the block: a whole register if `FULL` (rows padded to 8 lanes), else
+        /// lanes `m`.
+        ///
+        /// # Safety
+        /// AVX-512F; the row lies in the block.
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        unsafe fn load<const FULL: bool>(p: *const f64, m: __mmask8) -> __m512d {
+            // SAFETY: the caller guarantees the row.
+            unsafe {
+                if FULL {
+                    _mm512_loadu_pd(p)
+                } else {
+                    _mm512_maskz_loadu_pd(m, p)
+                }
+            }
+        }
+
+        /// # Safety
+        /// As [`load`].
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        unsafe fn store<const FULL: bool>(p: *mut f64, m: __mmask8, v: __m512d) {
+            // SAFETY: the caller guarantees the row.
+            unsafe {
+                if FULL {
+                    _mm512_storeu_pd(p, v)
+                } else {
+                    _mm512_mask_storeu_pd(p, m, v)
+                }
+            }
+        }
+
+        /// # Safety
+        /// AVX-512F; rows `first..first + nc` and the pattern rows of `x` (stride `ld`, `k`
+        /// values, `ld = 8` if `FULL`) valid; `pan.vals` holds `nr × nc` values.
+        #[target_feature(enable = "avx512f")]
+        pub(super) unsafe fn forward<const FULL: bool>(
+            pan: &Panel<'_>,
+            unit: bool,
+            x: *mut f64,
+            k: usize,
+            ld: usize,
+        ) {
+            let (nc, nr) = (pan.nc, pan.nr);
+            let m = ((1u32 << k) - 1) as __mmask8;
+            let v = pan.vals.as_ptr();
+            let (mut stack, mut heap) = ([_mm512_setzero_pd(); STACK_COLS], Vec::new());
+            let t = top_rows(&mut stack, &mut heap, nc);
+            // SAFETY: the caller guarantees the rows and the panel's extent.
+            unsafe {
+                for (a, ta) in t.iter_mut().enumerate() {
+                    *ta = load::<FULL>(x.add((pan.first + a) * ld), m);
+                }
+                // the triangle: column a eliminates rows a+1.. of the top
+                for a in 0..nc {
+                    let col = v.add(a * nr);
+                    let ta = if unit {
+                        t[a]
+                    } else {
+                        _mm512_div_pd(t[a], _mm512_set1_pd(*col.add(a)))
+                    };
+                    t[a] = ta;
+                    for (bb, tb) in t.iter_mut().enumerate().skip(a + 1) {
+                        *tb = _mm512_fnmadd_pd(_mm512_set1_pd(*col.add(bb)), ta, *tb);
+                    }
+                    store::<FULL>(x.add((pan.first + a) * ld), m, ta);
+                }
+                let mut g = 0;
+                while g < nc {
+                    let q = (nc - g).min(8);
+                    let cols = |a: usize| v.add((g + a) * nr + nc);
+                    let tg = &t[g..g + q];
+                    let p = pan.pattern;
+                    match q {
+                        8 => fwd_group::<8, FULL>(tg, cols, p, x, ld, m),
+                        7 => fwd_group::<7, FULL>(tg, cols, p, x, ld, m),
+                        6 => fwd_group::<6, FULL>(tg, cols, p, x, ld, m),
+                        5 => fwd_group::<5, FULL>(tg, cols, p, x, ld, m),
+                        4 => fwd_group::<4, FULL>(tg, cols, p, x, ld, m),
+                        3 => fwd_group::<3, FULL>(tg, cols, p, x, ld, m),
+                        2 => fwd_group::<2, FULL>(tg, cols, p, x, ld, m),
+                        _ => fwd_group::<1, FULL>(tg, cols, p, x, ld, m),
+                    }
+                    g += q;
+                }
+            }
+        }
+
+        /// `x[r] −= Σ_a L[r, g + a] t_a` over the pattern rows `r`, for the `G` columns whose
+        /// pattern parts start at `cols(a)`.
+        ///
+        /// # Safety
+        /// As [`forward`].
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        unsafe fn fwd_group<const G: usize, const FULL: bool>(
+            t: &[__m512d],
+            cols: impl Fn(usize) -> *const f64,
+            pattern: &[usize],
+            x: *mut f64,
+            ld: usize,
+            m: __mmask8,
+        ) {
+            let tv: [__m512d; G] = std::array::from_fn(|a| t[a]);
+            let lp: [*const f64; G] = std::array::from_fn(cols);
+            // SAFETY: as in `forward`.
+            unsafe {
+                for (i, &r) in pattern.iter().enumerate() {
+                    let p = x.add(r * ld);
+                    let mut acc = load::<FULL>(p, m);
+                    for a in 0..G {
+                        acc = _mm512_fnmadd_pd(_mm512_set1_pd(*lp[a].add(i)), tv[a], acc);
+                    }
+                    store::<FULL>(p, m, acc);
+                }
+            }
+        }
+
+        /// # Safety
+        /// As [`forward`].
+        #[target_feature(enable = "avx512f")]
+        pub(super) unsafe fn backward<const FULL: bool>(
+            pan: &Panel<'_>,
+            unit: bool,
+            x: *mut f64,
+            k: usize,
+            ld: usize,
+        ) {
+            let (nc, nr) = (pan.nc, pan.nr);
+            let m = ((1u32 << k) - 1) as __mmask8;
+            let v = pan.vals.as_ptr();
+            let (mut stack, mut heap) = ([_mm512_setzero_pd(); STACK_COLS], Vec::new());
+            let t = top_rows(&mut stack, &mut heap, nc);
+            // SAFETY: the caller guarantees the rows and the panel's extent.
+            unsafe {
+                let mut g = 0;
+                while g < nc {
+                    let q = (nc - g).min(8);
+                    let cols = |a: usize| v.add((g + a) * nr + nc);
+                    let tg = &mut t[g..g + q];
+                    let p = pan.pattern;
+                    match q {
+                        8 => bwd_group::<8, FULL>(tg, cols, p, x, ld, m),
+                        7 => bwd_group::<7, FULL>(tg, cols, p, x, ld, m),
+                        6 => bwd_group::<6, FULL>(tg, cols, p, x, ld, m),
+                        5 => bwd_group::<5, FULL>(tg, cols, p, x, ld, m),
+                        4 => bwd_group::<4, FULL>(tg, cols, p, x, ld, m),
+                        3 => bwd_group::<3, FULL>(tg, cols, p, x, ld, m),
+                        2 => bwd_group::<2, FULL>(tg, cols, p, x, ld, m),
+                        _ => bwd_group::<1, FULL>(tg, cols, p, x, ld, m),
+                    }
+                    g += q;
+                }
+                for (a, ta) in t.iter_mut().enumerate() {
+                    let y = load::<FULL>(x.add((pan.first + a) * ld), m);
+                    *ta = _mm512_sub_pd(y, *ta);
+                }
+                // the transposed triangle, from the last column
+                for a in (0..nc).rev() {
+                    let col = v.add(a * nr);
+                    let mut s = t[a];
+                    for (bb, &tb) in t.iter().enumerate().skip(a + 1) {
+                        s = _mm512_fnmadd_pd(_mm512_set1_pd(*col.add(bb)), tb, s);
+                    }
+                    if !unit {
+                        s = _mm512_div_pd(s, _mm512_set1_pd(*col.add(a)));
+                    }
+                    t[a] = s;
+                    store::<FULL>(x.add((pan.first + a) * ld), m, s);
+                }
+            }
+        }
+
+        /// `acc_a = Σ_r L[r, g + a] x[r]` over the pattern rows `r` (into `acc`).
+        ///
+        /// # Safety
+        /// As [`forward`].
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        unsafe fn bwd_group<const G: usize, const FULL: bool>(
+            acc: &mut [__m512d],
+            cols: impl Fn(usize) -> *const f64,
+            pattern: &[usize],
+            x: *const f64,
+            ld: usize,
+            m: __mmask8,
+        ) {
+            let mut s = [_mm512_setzero_pd(); G];
+            let lp: [*const f64; G] = std::array::from_fn(cols);
+            // SAFETY: as in `forward`.
+            unsafe {
+                for (i, &r) in pattern.iter().enumerate() {
+                    let xv = load::<FULL>(x.add(r * ld), m);
+                    for a in 0..G {
+                        s[a] = _mm512_fmadd_pd(_mm512_set1_pd(*lp[a].add(i)), xv, s[a]);
+                    }
+                }
+            }
+            acc[..G].copy_from_slice(&s);
         }
     }
 }
@@ -911,15 +1274,25 @@ mod tests {
         let last = *begin.last().expect("a supernode");
         for unit in [false, true] {
             let diag = |i: usize| if unit { 1.0 } else { l[i][i] };
-            for &k in ks {
+            // unpadded rows (`ld = k`) and rows padded to 8 (zero lanes that must stay zero)
+            let strides = ks
+                .iter()
+                .flat_map(|&k| [(k, k)].into_iter().chain((k < 8).then_some((k, 8))));
+            for (k, ld) in strides {
                 let nrows = n + 2; // padding rows must stay untouched
-                let b0: Vec<f64> = (0..nrows * k)
-                    .map(|i| ((i * 13 % 7) as f64) - 3.0)
+                let b0: Vec<f64> = (0..nrows * ld)
+                    .map(|i| {
+                        if i % ld < k {
+                            ((i * 13 % 7) as f64) - 3.0
+                        } else {
+                            0.0
+                        }
+                    })
                     .collect();
                 let mut y_ref = b0.clone();
                 let mut x_ref = b0.clone();
                 for j in 0..k {
-                    let mut y: Vec<f64> = (0..n).map(|i| b0[i * k + j]).collect();
+                    let mut y: Vec<f64> = (0..n).map(|i| b0[i * ld + j]).collect();
                     for i in 0..n {
                         let s: f64 = (0..i).map(|c| l[i][c] * y[c]).sum();
                         y[i] = (y[i] - s) / diag(i);
@@ -930,27 +1303,42 @@ mod tests {
                         x[i] = (x[i] - s) / diag(i);
                     }
                     for i in 0..n {
-                        y_ref[i * k + j] = y[i];
-                        x_ref[i * k + j] = x[i];
+                        y_ref[i * ld + j] = y[i];
+                        x_ref[i * ld + j] = x[i];
                     }
                 }
                 let close = |a: f64, e: f64| (a - e).abs() <= 1e-11 * e.abs().max(1.0);
-                let mut x = b0.clone();
-                let mut work = Vec::new();
-                forward(&p, n, unit, &mut Block { x: &mut x, k }, &mut work);
-                for (a, e) in x.iter().zip(&y_ref) {
-                    assert!(close(*a, *e), "forward k {k}: {a} vs {e}");
-                }
-                backward(&p, n, unit, &mut Block { x: &mut x, k }, &mut work);
-                for (a, e) in x.iter().zip(&x_ref) {
-                    assert!(close(*a, *e), "backward k {k}: {a} vs {e}");
-                }
-                // a limit at the last supernode leaves its rows to the caller in the forward
-                // pass (the split halves stop at their separator)
-                let mut x = b0.clone();
-                forward(&p, last, unit, &mut Block { x: &mut x, k }, &mut work);
-                for i in 0..last * k {
-                    assert!(close(x[i], y_ref[i]), "limited forward k {k}");
+                // the row kernels work for any k ≤ 8, though `takes` gives them k ≥ 3 only
+                for by_rows in [false, rows::available() && k <= rows::MAX_RHS] {
+                    if ld != k && !by_rows {
+                        continue; // padded rows come with the row kernels only
+                    }
+                    let mut x = b0.clone();
+                    let mut work = Vec::new();
+                    let mut blk = Block { x: &mut x, k, ld };
+                    forward_on(&p, n, unit, &mut blk, &mut work, by_rows);
+                    for (a, e) in x.iter().zip(&y_ref) {
+                        assert!(
+                            close(*a, *e),
+                            "forward k {k} ld {ld} rows {by_rows}: {a} vs {e}"
+                        );
+                    }
+                    let mut blk = Block { x: &mut x, k, ld };
+                    backward_on(&p, n, unit, &mut blk, &mut work, by_rows);
+                    for (a, e) in x.iter().zip(&x_ref) {
+                        assert!(
+                            close(*a, *e),
+                            "backward k {k} ld {ld} rows {by_rows}: {a} vs {e}"
+                        );
+                    }
+                    // a limit at the last supernode leaves its rows to the caller in the
+                    // forward pass (the split halves stop at their separator)
+                    let mut x = b0.clone();
+                    let mut blk = Block { x: &mut x, k, ld };
+                    forward_on(&p, last, unit, &mut blk, &mut work, by_rows);
+                    for i in 0..last * ld {
+                        assert!(close(x[i], y_ref[i]), "limited forward k {k} ld {ld}");
+                    }
                 }
             }
         }
