@@ -604,6 +604,16 @@ impl ShiftedSymbolic {
             .map_err(|e| EigenError::Factorization(format!("refill of K − σM: {e:?}")))
     }
 
+    /// Whether `K` and `M` share one pattern and it is the one this analysis was made for
+    /// (its size, entry count and fingerprint), so [`Self::factor`] takes them entry by entry.
+    pub fn is_for(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+    ) -> bool {
+        matches!(self.refill(k, m), Ok(Refill::Shared))
+    }
+
     /// How `K − σM` is refilled on [`Self::assemble`]'s pattern: entry by entry when `K` and
     /// `M` share it (no copy of the pattern is needed), else by the argsort.
     ///

@@ -37,7 +37,7 @@
 
 use std::time::Instant;
 
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Mat, MatRef, Side};
 
 use super::body::{
@@ -87,7 +87,8 @@ pub struct CraigBampton {
 pub struct CraigBamptonTiming {
     /// Splitting `K`, `M` into the interior blocks and `K_ib`.
     pub split_s: f64,
-    /// Symbolic analysis (ordering, symbolic Cholesky) of `K_ii`.
+    /// Symbolic analysis (ordering, symbolic Cholesky) of `K_ii`; in [`reduce`] computed
+    /// concurrently with the assembly, and so part of [`ReduceInfo::system_s`] too.
     pub symbolic_s: f64,
     /// The numeric `LLᵀ` of `K_ii` (shared by the constraint modes and the Lanczos).
     pub factor_s: f64,
@@ -112,7 +113,7 @@ pub struct ReduceInfo {
     pub n_boundary: usize,
     /// Fixed-interface modes kept.
     pub n_fixed_modes: usize,
-    /// Assembly and spider elimination (s).
+    /// Assembly and spider elimination, with the interior's symbolic analysis beside them (s).
     pub system_s: f64,
     /// Craig–Bampton: constraint modes, fixed-interface modes, projection and
     /// orthonormalisation (s); the full-DOF shapes (overlapping the Sturm check) and the
@@ -197,29 +198,125 @@ where
     R: Send,
     F: Fn(&CraigBampton) -> Result<R, ReduceError> + Sync,
 {
+    craig_bampton_with_analysis(sys, model, modes, params, None, after)
+}
+
+/// The interior / interface split of the DOFs of an [`InterfaceSystem`].
+struct Numbering {
+    /// Position of each DOF among the interface DOFs (`usize::MAX` if interior).
+    pos_b: Vec<usize>,
+    /// Position of each DOF among the interior DOFs (`usize::MAX` if interface).
+    pos_i: Vec<usize>,
+    /// The interior DOFs, increasing.
+    interior: Vec<usize>,
+}
+
+impl Numbering {
+    fn of(sys: &InterfaceSystem) -> Result<Self, ReduceError> {
+        let n = sys.n;
+        let b = sys.boundary();
+        let mut pos_b = vec![usize::MAX; n];
+        for (k, &d) in b.iter().enumerate() {
+            pos_b[d] = k;
+        }
+        let mut pos_i = vec![usize::MAX; n];
+        let mut interior = Vec::with_capacity(n - b.len());
+        for d in 0..n {
+            if pos_b[d] == usize::MAX {
+                pos_i[d] = interior.len();
+                interior.push(d);
+            }
+        }
+        if interior.is_empty() {
+            return Err(ReduceError::Options(
+                "every DOF is an interface DOF: nothing to reduce".into(),
+            ));
+        }
+        Ok(Numbering {
+            pos_b,
+            pos_i,
+            interior,
+        })
+    }
+
+    /// The interior block's pattern: the interior rows of each interior column, in order
+    /// (the interior numbering is increasing, so they stay sorted). The numeric split in
+    /// [`craig_bampton_with_analysis`] keeps exactly these entries.
+    fn interior_pattern(
+        &self,
+        a: SymbolicSparseColMatRef<'_, usize>,
+    ) -> SymbolicSparseColMat<usize> {
+        let ni = self.interior.len();
+        let mut col_ptr = Vec::with_capacity(ni + 1);
+        col_ptr.push(0usize);
+        let mut row_idx = Vec::with_capacity(a.compute_nnz());
+        for &c in &self.interior {
+            let rows = &a.row_idx()[a.col_range(c)];
+            row_idx.extend(
+                rows.iter()
+                    .map(|&r| self.pos_i[r])
+                    .filter(|&r| r != usize::MAX),
+            );
+            col_ptr.push(row_idx.len());
+        }
+        SymbolicSparseColMat::new_checked(ni, ni, col_ptr, None, row_idx)
+    }
+}
+
+/// The symbolic analysis of `K_ii − σM_ii` from the patterns of the system's `K` and `M`
+/// ([`InterfaceSystem::patterns`]) alone, so that [`reduce`] computes it while `K` and `M`
+/// are assembled; [`craig_bampton_with_analysis`] takes it.
+///
+/// # Errors
+/// As [`ShiftedSymbolic::from_patterns`]; [`ReduceError::Options`] if every DOF is an
+/// interface DOF.
+pub fn interior_analysis(
+    sys: &InterfaceSystem,
+    k: SymbolicSparseColMatRef<'_, usize>,
+    m: SymbolicSparseColMatRef<'_, usize>,
+    params: &EigenParams,
+) -> Result<ShiftedSymbolic, ReduceError> {
+    let num = Numbering::of(sys)?;
+    let kp = num.interior_pattern(k);
+    let same = k.col_ptr() == m.col_ptr() && k.row_idx() == m.row_idx();
+    let mp = (!same).then(|| num.interior_pattern(m));
+    let mp = mp.as_ref().map_or(kp.as_ref(), |p| p.as_ref());
+    Ok(ShiftedSymbolic::from_patterns(
+        kp.as_ref(),
+        mp,
+        &params.ordering,
+    )?)
+}
+
+/// [`craig_bampton_with`], with the symbolic analysis of `K_ii` given ([`interior_analysis`])
+/// or `None` to compute it here. A given analysis that was not made for this `K_ii` and
+/// `M_ii` (they must share its pattern) is not used: the analysis is computed anew.
+///
+/// # Errors
+/// As [`craig_bampton_with`].
+pub fn craig_bampton_with_analysis<R, F>(
+    sys: &InterfaceSystem,
+    model: &ShellModel,
+    modes: ModeSelection,
+    params: &EigenParams,
+    analysis: Option<ShiftedSymbolic>,
+    after: F,
+) -> Result<(CraigBampton, R), ReduceError>
+where
+    R: Send,
+    F: Fn(&CraigBampton) -> Result<R, ReduceError> + Sync,
+{
     let tt = Instant::now();
     let mut timing = CraigBamptonTiming::default();
     let n = sys.n;
     let b = sys.boundary();
     let nb = b.len();
-    let mut pos_b = vec![usize::MAX; n];
-    for (k, &d) in b.iter().enumerate() {
-        pos_b[d] = k;
-    }
-    let mut pos_i = vec![usize::MAX; n];
-    let mut interior = Vec::with_capacity(n - nb);
-    for d in 0..n {
-        if pos_b[d] == usize::MAX {
-            pos_i[d] = interior.len();
-            interior.push(d);
-        }
-    }
+    let Numbering {
+        pos_b,
+        pos_i,
+        interior,
+    } = Numbering::of(sys)?;
     let ni = interior.len();
-    if ni == 0 {
-        return Err(ReduceError::Options(
-            "every DOF is an interface DOF: nothing to reduce".into(),
-        ));
-    }
     // K_ii, M_ii (lower) and K_ib (dense).
     // The interior numbering is increasing, so the interior rows of each interior column keep
     // their sorted order: the blocks are cut out in place, without a triplet sort.
@@ -279,7 +376,10 @@ where
     };
     timing.split_s = tt.elapsed().as_secs_f64();
     let tt = Instant::now();
-    let sym = ShiftedSymbolic::new(kii.as_ref(), mii.as_ref(), &params.ordering)?;
+    let sym = match analysis {
+        Some(a) if a.is_for(kii.as_ref(), mii.as_ref()) => a,
+        _ => ShiftedSymbolic::new(kii.as_ref(), mii.as_ref(), &params.ordering)?,
+    };
     timing.symbolic_s = tt.elapsed().as_secs_f64();
     // Constraint modes Ψ = −K_ii⁻¹ K_ib: one factorisation, nb right-hand sides. The same
     // LLᵀ of K_ii (σ = 0) is the fixed-interface Lanczos' iteration factor.
@@ -632,7 +732,25 @@ pub fn reduce(
     source: MeshSource,
 ) -> Result<(ReducedBody, ReduceInfo), ReduceError> {
     let t0 = Instant::now();
-    let sys = InterfaceSystem::new(model, &opts.interface, &opts.ground, opts.mass)?;
+    // K and M are assembled while the interior's ordering and symbolic analysis, which need
+    // only their pattern, are computed (as `fem modal` overlaps them)
+    let mut sys = InterfaceSystem::resolve(model, &opts.interface, &opts.ground)?;
+    let ((k, m), analysis) = rayon::join(
+        || sys.assemble(model, &opts.interface, opts.mass),
+        || {
+            let t = Instant::now();
+            let a = match sys.patterns(&opts.interface) {
+                Some((kp, mp)) => interior_analysis(&sys, kp.as_ref(), mp.as_ref(), &opts.eigen),
+                None => {
+                    let p = sys.assembler.pattern();
+                    interior_analysis(&sys, p, p, &opts.eigen)
+                }
+            };
+            (a, t.elapsed().as_secs_f64())
+        },
+    );
+    sys.set_matrices(k, m);
+    let (analysis, analysis_s) = (analysis.0?, analysis.1);
     let system_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     // The shapes overlap the Sturm check's factorisation; the elements' stress operators and
@@ -669,7 +787,10 @@ pub fn reduce(
         })
     };
     let (cb_res, (ops, mass_part)) = rayon::join(
-        || craig_bampton_with(&sys, model, opts.modes, &opts.eigen, recover),
+        || {
+            let a = Some(analysis);
+            craig_bampton_with_analysis(&sys, model, opts.modes, &opts.eigen, a, recover)
+        },
         || {
             let t = Instant::now();
             let ops = opts.stress_modes.then(|| StressOperators::new(model));
@@ -679,7 +800,8 @@ pub fn reduce(
             ((ops, ops_s), (mp, t.elapsed().as_secs_f64()))
         },
     );
-    let (cb, rec) = cb_res?;
+    let (mut cb, rec) = cb_res?;
+    cb.timing.symbolic_s += analysis_s;
     let cb_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let (ops, ops_s) = ops;

@@ -15,13 +15,13 @@
 //! interface point on its six DOFs). This is exact (no penalty stiffness), and the master
 //! DOFs are ordinary DOFs of the new system.
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use nalgebra::Point3;
 
 use super::{InterfaceLocation, InterfacePoint, ReduceError};
 use crate::assembly::Assembler;
 use crate::constraint::{Fix, fixed_dofs};
-use crate::element::MassKind;
+use crate::element::{MassKind, PointMass};
 use crate::model::ShellModel;
 
 /// Marks an old free DOF that is a slave of a spider.
@@ -100,6 +100,23 @@ impl InterfaceSystem {
         points: &[InterfacePoint],
         ground: &[Fix],
         mass: MassKind,
+    ) -> Result<Self, ReduceError> {
+        let mut sys = Self::resolve(model, points, ground)?;
+        let (k, m) = sys.assemble(model, points, mass);
+        sys.set_matrices(k, m);
+        Ok(sys)
+    }
+
+    /// The first half of [`Self::new`]: the interface points resolved and the DOFs numbered,
+    /// nothing assembled (`k` and `m` empty). [`Self::assemble`] and
+    /// [`Self::interior_analysis`] may then run concurrently; [`Self::set_matrices`] ends it.
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn resolve(
+        model: &ShellModel,
+        points: &[InterfacePoint],
+        ground: &[Fix],
     ) -> Result<Self, ReduceError> {
         let mesh = &model.mesh;
         let fixed = fixed_dofs(mesh, ground)?;
@@ -234,7 +251,7 @@ impl InterfaceSystem {
             }
         }
         let n = next;
-        let mut sys = InterfaceSystem {
+        Ok(InterfaceSystem {
             k: SparseColMat::try_new_from_triplets(0, 0, &[]).expect("empty matrix"),
             m: SparseColMat::try_new_from_triplets(0, 0, &[]).expect("empty matrix"),
             assembler,
@@ -243,20 +260,79 @@ impl InterfaceSystem {
             boundary_start,
             points: resolved,
             n,
-        };
-        // K and M in one pass over the elements, then the assembler's pattern and scatter
-        // maps are freed: nothing more is assembled (93 MB on the 37k cabinet)
-        let (k, m) = sys.assembler.assemble_pair(model, mass);
-        sys.assembler.release_maps();
-        let extra: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> = points
+        })
+    }
+
+    /// `Tᵀ K T` and `Tᵀ M T` (with the point masses of `points`, as given to
+    /// [`Self::resolve`]), in one pass over the elements.
+    pub fn assemble(
+        &self,
+        model: &ShellModel,
+        points: &[InterfacePoint],
+        mass: MassKind,
+    ) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        let (k, m) = self.assembler.assemble_pair(model, mass);
+        let extra = self.point_masses(points, |p| p.mass_matrix());
+        rayon::join(|| self.transform(&k, &[]), || self.transform(&m, &extra))
+    }
+
+    /// Stores the assembled `K`, `M` and frees the assembler's pattern and scatter maps:
+    /// nothing more is assembled (93 MB on the 37k cabinet).
+    pub fn set_matrices(&mut self, k: SparseColMat<usize, f64>, m: SparseColMat<usize, f64>) {
+        self.k = k;
+        self.m = m;
+        self.assembler.release_maps();
+    }
+
+    /// The point masses' 6 × 6 blocks by `block`, at their interface points' first new DOF.
+    fn point_masses(
+        &self,
+        points: &[InterfacePoint],
+        block: impl Fn(&PointMass) -> nalgebra::SMatrix<f64, 6, 6>,
+    ) -> Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> {
+        points
             .iter()
-            .zip(&sys.boundary_start)
-            .filter_map(|(p, &b)| p.mass.map(|pm| (b, pm.mass_matrix())))
-            .collect();
-        let (kt, mt) = rayon::join(|| sys.transform(&k, &[]), || sys.transform(&m, &extra));
-        sys.k = kt;
-        sys.m = mt;
-        Ok(sys)
+            .zip(&self.boundary_start)
+            .filter_map(|(p, &b)| p.mass.as_ref().map(|pm| (b, block(pm))))
+            .collect()
+    }
+
+    /// The patterns of `Tᵀ K T` and `Tᵀ M T` (as [`Self::assemble`] makes them), from the
+    /// assembler's pattern alone: the transformation of a matrix of ones, whose sums cannot
+    /// cancel. Call before [`Self::set_matrices`] frees that pattern.
+    ///
+    /// `None` when both are the assembler's pattern itself (no spider, and the point masses'
+    /// blocks inside it: [`Self::transform`] is then the identity on the pattern), which is
+    /// not copied.
+    pub fn patterns(
+        &self,
+        points: &[InterfacePoint],
+    ) -> Option<(SymbolicSparseColMat<usize>, SymbolicSparseColMat<usize>)> {
+        let p = self.assembler.pattern();
+        let identity = self.n == p.ncols()
+            && self
+                .new_of_free
+                .iter()
+                .enumerate()
+                .all(|(i, &k)| k as usize == i);
+        let inside = |b: usize| {
+            (0..6).all(|c| {
+                let rows = &p.row_idx()[p.col_range(b + c)];
+                (c..6).all(|r| rows.binary_search(&(b + r)).is_ok())
+            })
+        };
+        let extra = self.point_masses(points, |_| nalgebra::SMatrix::repeat(1.0));
+        if identity && extra.iter().all(|&(b, _)| inside(b)) {
+            return None;
+        }
+        let ones = SparseColMat::new(p.to_owned().expect("the pattern fits in memory"), {
+            vec![1.0; p.compute_nnz()]
+        });
+        let (k, m) = rayon::join(
+            || self.transform(&ones, &[]),
+            || self.transform(&ones, &extra),
+        );
+        Some((k.into_parts().0, m.into_parts().0))
     }
 
     /// The row of `T` for old free DOF `i`.
@@ -456,5 +532,52 @@ mod tests {
             "the point masses were added: {added:e}"
         );
         assert_eq!(sys.m.val(), fast.val());
+    }
+
+    /// The patterns that `reduce` analyses while K and M are assembled are those of the
+    /// assembled K and M: with spiders (the triplet path) and point masses, and without.
+    #[test]
+    fn patterns_before_assembly_are_those_of_the_assembled_matrices() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
+        let (mesh, _) = crate::io::msh::read_msh(&path).unwrap();
+        let model =
+            ShellModelBuilder::new(mesh, ShellSection::new(1e-3, Material::steel_reference()))
+                .build()
+                .unwrap();
+        let mass = PointMass::diagonal(2e-3, [3e-6, 4e-6, 5e-6]).unwrap();
+        let feet = vec![Fix::parse("feet").unwrap()];
+        let spider = InterfacePoint {
+            name: "hub".into(),
+            location: InterfaceLocation::Spider {
+                position: [0.0, 0.81, 0.0],
+                radius: 0.05,
+            },
+            mass: Some(mass),
+        };
+        let nodes = vec![
+            InterfacePoint::node("spring_top_left").with_mass(mass),
+            InterfacePoint::node("damper_bottom_right"),
+        ];
+        let with_spider = [nodes.clone(), vec![spider]].concat();
+        for (pts, copied) in [(nodes, false), (with_spider, true)] {
+            let sys = InterfaceSystem::resolve(&model, &pts, &feet).unwrap();
+            let patterns = sys.patterns(&pts);
+            assert_eq!(
+                patterns.is_some(),
+                copied,
+                "the pattern is copied only for spiders"
+            );
+            let (kp, mp) = patterns.unwrap_or_else(|| {
+                let p = sys.assembler.pattern().to_owned().unwrap();
+                (p.clone(), p)
+            });
+            let (k, m) = sys.assemble(&model, &pts, MassKind::Consistent);
+            for (p, a) in [(&kp, &k), (&mp, &m)] {
+                assert_eq!(p.col_ptr(), a.symbolic().col_ptr());
+                assert_eq!(p.row_idx(), a.symbolic().row_idx());
+            }
+            assert!(sys.slave_of_free.iter().any(Option::is_some) == copied);
+        }
     }
 }
