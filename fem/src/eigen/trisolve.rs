@@ -30,10 +30,11 @@
 //!   ([`rows`], AVX-512F): the block's rows are padded to 8 values, one cache line and one
 //!   register each ([`row_stride`]), the panel is read once by broadcasts, and the pattern
 //!   rows are updated or read in place, with no workspace. Timed per panel width on the 37k
-//!   cabinet's halves (6 right-hand sides, CPU ms of both halves, forward + backward), the
-//!   column kernels spent 66 ms on the single-node panels (≤ 6 columns, 10 % of the values)
-//!   and 53 ms on those of 7–32 columns (15 %), where the row kernels spend 21 and 21 ms; over
-//!   64 columns they are faster too (102 → 65 ms). The isolated 6-column solve went from
+//!   cabinet's halves (6 right-hand sides, CPU ms of both halves, forward + backward, the two
+//!   paths alternating in one run), the column kernels spent 66 ms on the single-node panels
+//!   (≤ 6 columns, 10 % of the values) and 53 ms on those of 7–32 columns (15 %), where the
+//!   row kernels spend 33 and 33 ms; over 64 columns (66 % of the values) they are faster too
+//!   (72 → 65 ms in another run). The isolated 6-column solve went from
 //!   86–94 to 70–75 ms (three interleaved pairs, quiet host; 8 columns cost the same as 6),
 //!   the Lanczos solves of the 37k cabinet (`eigen_bench meshes/cabinet_37k.msh --fix feet`,
 //!   87 right-hand sides) from 1.69–2.11 to 1.52–1.61 s (three pairs, loaded host). With 1
