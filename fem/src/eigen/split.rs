@@ -1157,9 +1157,9 @@ impl SplitSymbolic {
         }
     }
 
-    /// Forward pass of half `h` on `[b_h; 0]`: leaves `[D_h⁻¹ y_h; −LS_h y_h]` in `x`
-    /// (`n_h + |S_h|` rows of `k` values each, by rows as [`trisolve::Block`]; its previous
-    /// content is discarded).
+    /// Forward pass of half `h` on `[b_h; 0]`: leaves `[D_h⁻¹ y_h; −LS_h y_h]` in `buf`
+    /// (`n_h + |S_h|` rows of `k` values each, by rows of stride [`trisolve::row_stride`] as
+    /// [`trisolve::Block`]; its previous content is discarded).
     fn forward(
         &self,
         h: usize,
@@ -1239,6 +1239,9 @@ impl SplitSymbolic {
         par: Par,
     ) {
         let k = rhs.ncols();
+        if k == 0 {
+            return;
+        }
         let ns = self.ns;
         let off = self.n - ns;
         // each half's block and scratch are reused across solves (a fresh n_h × k block costs
@@ -1257,6 +1260,7 @@ impl SplitSymbolic {
         }
         let (n0, n1) = (self.halves[0].pos.len(), self.halves[1].pos.len());
         let ld = b0.ld;
+        debug_assert_eq!(ld, b1.ld, "both halves' blocks have the stride of k");
         let mut xs = Mat::<f64>::from_fn(ns, k, |i, j| rhs[(perm_fwd[off + i], j)]);
         for (h, x, nh) in [(0, b0.rows(), n0), (1, b1.rows(), n1)] {
             for (row, &si) in x[nh * ld..].chunks_exact(ld).zip(&self.halves[h].sep) {

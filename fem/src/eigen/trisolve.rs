@@ -68,7 +68,7 @@ pub(super) struct Panels<'a> {
     pub values: &'a [f64],
 }
 
-/// Right-hand sides stored by rows, `x[i·k + j]`: the `k` values of a row share cache lines,
+/// Right-hand sides stored by rows, `x[i·ld + j]`: the `k` values of a row share cache lines,
 /// so the scatter into (and gather from) the rows of a pattern touches one or two lines per
 /// row instead of `k` (by columns, 6 columns of the 37k cabinet's half span 5 MB, beyond the
 /// second-level cache, and the scatter cost as much as the products).
@@ -443,8 +443,10 @@ mod rows {
     /// [`takes`].
     pub(super) fn forward(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>) {
         check(pan, b);
+        #[cfg(not(target_arch = "x86_64"))]
+        unreachable!("`check` asserts AVX-512F");
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX-512F is available (the caller checked `takes`); `check` asserted
+        // SAFETY: AVX-512F is available (asserted by `check`); `check` asserted
         // that every row the kernel touches lies in `b.x` and that the panel holds nr × nc
         // values.
         unsafe {
@@ -459,6 +461,8 @@ mod rows {
     /// The backward step of one panel (see [`super::backward`]); as [`forward`].
     pub(super) fn backward(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>) {
         check(pan, b);
+        #[cfg(not(target_arch = "x86_64"))]
+        unreachable!("`check` asserts AVX-512F");
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as in `forward`.
         unsafe {
@@ -470,7 +474,10 @@ mod rows {
         }
     }
 
+    /// The bounds the kernels rely on, and the instruction set (`forward` and `backward` are
+    /// safe functions: on a processor without AVX-512F they panic here).
     fn check(pan: &Panel<'_>, b: &Block<'_>) {
+        assert!(available(), "the row kernels need AVX-512F");
         assert!((1..=MAX_RHS).contains(&b.k) && (b.ld == b.k || b.ld == MAX_RHS));
         assert!(pan.vals.len() >= pan.nr * pan.nc && pan.nr == pan.nc + pan.pattern.len());
         let rows = b.x.len() / b.ld;
@@ -1453,5 +1460,13 @@ mod tests {
             (23, 46, vec![]),
         ];
         check(&sn, 46, &[1, 2, 5, 6, 12, 13, 20]);
+    }
+
+    #[test]
+    fn panels_wider_than_the_row_kernels_stack_match_dense_substitution() {
+        // a 70-column panel (its top rows on the heap in the row kernels) above a root of 9;
+        // 7 and 8 right-hand sides fill the register but for one lane, or exactly
+        let sn = [(0, 70, (70..79).collect()), (70, 79, vec![])];
+        check(&sn, 79, &[3, 7, 8, 9]);
     }
 }

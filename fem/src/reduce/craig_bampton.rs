@@ -290,7 +290,9 @@ pub fn interior_analysis(
 
 /// [`craig_bampton_with`], with the symbolic analysis of `K_ii` given ([`interior_analysis`])
 /// or `None` to compute it here. A given analysis that was not made for this `K_ii` and
-/// `M_ii` (they must share its pattern) is not used: the analysis is computed anew.
+/// `M_ii` (they must share its pattern) is not used: the analysis is computed anew. Whether
+/// it was made with `params.ordering` is not checked (the modes do not depend on the
+/// ordering, only the cost does).
 ///
 /// # Errors
 /// As [`craig_bampton_with`].
@@ -309,6 +311,13 @@ where
     let tt = Instant::now();
     let mut timing = CraigBamptonTiming::default();
     let n = sys.n;
+    if sys.k.nrows() != n || sys.m.nrows() != n {
+        return Err(ReduceError::Options(
+            "the interface system has no K and M: InterfaceSystem::resolve needs \
+             InterfaceSystem::set_matrices before the reduction"
+                .into(),
+        ));
+    }
     let b = sys.boundary();
     let nb = b.len();
     let Numbering {
@@ -736,10 +745,10 @@ pub fn reduce(
     // only their pattern, are computed (as `fem modal` overlaps them)
     let mut sys = InterfaceSystem::resolve(model, &opts.interface, &opts.ground)?;
     let ((k, m), analysis) = rayon::join(
-        || sys.assemble(model, &opts.interface, opts.mass),
+        || sys.assemble(model, opts.mass),
         || {
             let t = Instant::now();
-            let a = match sys.patterns(&opts.interface) {
+            let a = match sys.patterns() {
                 Some((kp, mp)) => interior_analysis(&sys, kp.as_ref(), mp.as_ref(), &opts.eigen),
                 None => {
                     let p = sys.assembler.pattern();

@@ -21,7 +21,7 @@ use nalgebra::Point3;
 use super::{InterfaceLocation, InterfacePoint, ReduceError};
 use crate::assembly::Assembler;
 use crate::constraint::{Fix, fixed_dofs};
-use crate::element::{MassKind, PointMass};
+use crate::element::MassKind;
 use crate::model::ShellModel;
 
 /// Marks an old free DOF that is a slave of a spider.
@@ -62,6 +62,8 @@ pub struct InterfaceSystem {
     pub points: Vec<ResolvedPoint>,
     /// Number of new DOFs.
     pub n: usize,
+    /// The point masses' 6 × 6 blocks at their points' first new DOF (added to `M'`).
+    point_masses: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)>,
 }
 
 /// The entries `(new column, coefficient)` of row `c` (0..6) of `T_s` for offset `d`.
@@ -102,14 +104,16 @@ impl InterfaceSystem {
         mass: MassKind,
     ) -> Result<Self, ReduceError> {
         let mut sys = Self::resolve(model, points, ground)?;
-        let (k, m) = sys.assemble(model, points, mass);
+        let (k, m) = sys.assemble(model, mass);
         sys.set_matrices(k, m);
         Ok(sys)
     }
 
     /// The first half of [`Self::new`]: the interface points resolved and the DOFs numbered,
-    /// nothing assembled (`k` and `m` empty). [`Self::assemble`] and
-    /// [`Self::interior_analysis`] may then run concurrently; [`Self::set_matrices`] ends it.
+    /// nothing assembled (`k` and `m` empty, which [`craig_bampton`](fn@super::craig_bampton)
+    /// refuses). [`Self::assemble`] and [`Self::patterns`] (for
+    /// [`interior_analysis`](super::craig_bampton::interior_analysis)) may then run
+    /// concurrently; [`Self::set_matrices`] ends it.
     ///
     /// # Errors
     /// As [`Self::new`].
@@ -251,6 +255,11 @@ impl InterfaceSystem {
             }
         }
         let n = next;
+        let point_masses = points
+            .iter()
+            .zip(&boundary_start)
+            .filter_map(|(p, &b)| p.mass.as_ref().map(|pm| (b, pm.mass_matrix())))
+            .collect();
         Ok(InterfaceSystem {
             k: SparseColMat::try_new_from_triplets(0, 0, &[]).expect("empty matrix"),
             m: SparseColMat::try_new_from_triplets(0, 0, &[]).expect("empty matrix"),
@@ -260,20 +269,22 @@ impl InterfaceSystem {
             boundary_start,
             points: resolved,
             n,
+            point_masses,
         })
     }
 
-    /// `Tᵀ K T` and `Tᵀ M T` (with the point masses of `points`, as given to
-    /// [`Self::resolve`]), in one pass over the elements.
+    /// `Tᵀ K T` and `Tᵀ M T` (with the interface points' point masses), in one pass over the
+    /// elements.
     pub fn assemble(
         &self,
         model: &ShellModel,
-        points: &[InterfacePoint],
         mass: MassKind,
     ) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
         let (k, m) = self.assembler.assemble_pair(model, mass);
-        let extra = self.point_masses(points, |p| p.mass_matrix());
-        rayon::join(|| self.transform(&k, &[]), || self.transform(&m, &extra))
+        rayon::join(
+            || self.transform(&k, &[]),
+            || self.transform(&m, &self.point_masses),
+        )
     }
 
     /// Stores the assembled `K`, `M` and frees the assembler's pattern and scatter maps:
@@ -284,30 +295,14 @@ impl InterfaceSystem {
         self.assembler.release_maps();
     }
 
-    /// The point masses' 6 × 6 blocks by `block`, at their interface points' first new DOF.
-    fn point_masses(
-        &self,
-        points: &[InterfacePoint],
-        block: impl Fn(&PointMass) -> nalgebra::SMatrix<f64, 6, 6>,
-    ) -> Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)> {
-        points
-            .iter()
-            .zip(&self.boundary_start)
-            .filter_map(|(p, &b)| p.mass.as_ref().map(|pm| (b, block(pm))))
-            .collect()
-    }
-
     /// The patterns of `Tᵀ K T` and `Tᵀ M T` (as [`Self::assemble`] makes them), from the
     /// assembler's pattern alone: the transformation of a matrix of ones, whose sums cannot
     /// cancel. Call before [`Self::set_matrices`] frees that pattern.
     ///
     /// `None` when both are the assembler's pattern itself (no spider, and the point masses'
-    /// blocks inside it: [`Self::transform`] is then the identity on the pattern), which is
+    /// blocks inside it: the transformation is then the identity on the pattern), which is
     /// not copied.
-    pub fn patterns(
-        &self,
-        points: &[InterfacePoint],
-    ) -> Option<(SymbolicSparseColMat<usize>, SymbolicSparseColMat<usize>)> {
+    pub fn patterns(&self) -> Option<(SymbolicSparseColMat<usize>, SymbolicSparseColMat<usize>)> {
         let p = self.assembler.pattern();
         let identity = self.n == p.ncols()
             && self
@@ -321,7 +316,9 @@ impl InterfaceSystem {
                 (c..6).all(|r| rows.binary_search(&(b + r)).is_ok())
             })
         };
-        let extra = self.point_masses(points, |_| nalgebra::SMatrix::repeat(1.0));
+        let extra: Vec<_> = (self.point_masses.iter())
+            .map(|&(b, _)| (b, nalgebra::SMatrix::repeat(1.0)))
+            .collect();
         if identity && extra.iter().all(|&(b, _)| inside(b)) {
             return None;
         }
@@ -562,7 +559,7 @@ mod tests {
         let with_spider = [nodes.clone(), vec![spider]].concat();
         for (pts, copied) in [(nodes, false), (with_spider, true)] {
             let sys = InterfaceSystem::resolve(&model, &pts, &feet).unwrap();
-            let patterns = sys.patterns(&pts);
+            let patterns = sys.patterns();
             assert_eq!(
                 patterns.is_some(),
                 copied,
@@ -572,7 +569,7 @@ mod tests {
                 let p = sys.assembler.pattern().to_owned().unwrap();
                 (p.clone(), p)
             });
-            let (k, m) = sys.assemble(&model, &pts, MassKind::Consistent);
+            let (k, m) = sys.assemble(&model, MassKind::Consistent);
             for (p, a) in [(&kp, &k), (&mp, &m)] {
                 assert_eq!(p.col_ptr(), a.symbolic().col_ptr());
                 assert_eq!(p.row_idx(), a.symbolic().row_idx());
