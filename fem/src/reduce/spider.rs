@@ -476,10 +476,8 @@ mod tests {
     use crate::element::{Material, PointMass, ShellSection};
     use crate::model::ShellModelBuilder;
 
-    /// Without spiders the in-place path equals the general triplet path (same sums, so to
-    /// round-off of the largest entry), and it is the one taken.
-    #[test]
-    fn identity_transform_equals_triplet_transform() {
+    /// The bundled 2k cabinet, 1 mm steel, and a small point mass.
+    fn cabinet_2k() -> (ShellModel, PointMass) {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
         let (mesh, _) = crate::io::msh::read_msh(&path).unwrap();
@@ -487,7 +485,17 @@ mod tests {
             ShellModelBuilder::new(mesh, ShellSection::new(1e-3, Material::steel_reference()))
                 .build()
                 .unwrap();
-        let mass = PointMass::diagonal(2e-3, [3e-6, 4e-6, 5e-6]).unwrap();
+        (
+            model,
+            PointMass::diagonal(2e-3, [3e-6, 4e-6, 5e-6]).unwrap(),
+        )
+    }
+
+    /// Without spiders the in-place path equals the general triplet path (same sums, so to
+    /// round-off of the largest entry), and it is the one taken.
+    #[test]
+    fn identity_transform_equals_triplet_transform() {
+        let (model, mass) = cabinet_2k();
         let pts: Vec<InterfacePoint> = ["spring_top_left", "damper_bottom_right"]
             .iter()
             .map(|g| InterfacePoint::node(g).with_mass(mass))
@@ -535,14 +543,7 @@ mod tests {
     /// assembled K and M: with spiders (the triplet path) and point masses, and without.
     #[test]
     fn patterns_before_assembly_are_those_of_the_assembled_matrices() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
-        let (mesh, _) = crate::io::msh::read_msh(&path).unwrap();
-        let model =
-            ShellModelBuilder::new(mesh, ShellSection::new(1e-3, Material::steel_reference()))
-                .build()
-                .unwrap();
-        let mass = PointMass::diagonal(2e-3, [3e-6, 4e-6, 5e-6]).unwrap();
+        let (model, mass) = cabinet_2k();
         let feet = vec![Fix::parse("feet").unwrap()];
         let spider = InterfacePoint {
             name: "hub".into(),
