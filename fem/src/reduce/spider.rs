@@ -15,7 +15,7 @@
 //! interface point on its six DOFs). This is exact (no penalty stiffness), and the master
 //! DOFs are ordinary DOFs of the new system.
 
-use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef, Triplet};
 use nalgebra::Point3;
 
 use super::{InterfaceLocation, InterfacePoint, ReduceError};
@@ -64,6 +64,20 @@ pub struct InterfaceSystem {
     pub n: usize,
     /// The point masses' 6 × 6 blocks at their points' first new DOF (added to `M'`).
     point_masses: Vec<(usize, nalgebra::SMatrix<f64, 6, 6>)>,
+}
+
+/// The positions in `p`'s entries of the lower triangle of the 6 × 6 block at `b`
+/// (`pos[c][r]` for `r ≥ c`), or `None` if one of its entries is not in the pattern.
+fn block_positions(p: SymbolicSparseColMatRef<'_, usize>, b: usize) -> Option<[[usize; 6]; 6]> {
+    let mut pos = [[0usize; 6]; 6];
+    for (c, pc) in pos.iter_mut().enumerate() {
+        let range = p.col_range(b + c);
+        let rows = &p.row_idx()[range.clone()];
+        for (r, q) in pc.iter_mut().enumerate().skip(c) {
+            *q = range.start + rows.binary_search(&(b + r)).ok()?;
+        }
+    }
+    Some(pos)
 }
 
 /// The entries `(new column, coefficient)` of row `c` (0..6) of `T_s` for offset `d`.
@@ -304,22 +318,12 @@ impl InterfaceSystem {
     /// not copied.
     pub fn patterns(&self) -> Option<(SymbolicSparseColMat<usize>, SymbolicSparseColMat<usize>)> {
         let p = self.assembler.pattern();
-        let identity = self.n == p.ncols()
-            && self
-                .new_of_free
-                .iter()
-                .enumerate()
-                .all(|(i, &k)| k as usize == i);
-        let inside = |b: usize| {
-            (0..6).all(|c| {
-                let rows = &p.row_idx()[p.col_range(b + c)];
-                (c..6).all(|r| rows.binary_search(&(b + r)).is_ok())
-            })
-        };
         let extra: Vec<_> = (self.point_masses.iter())
             .map(|&(b, _)| (b, nalgebra::SMatrix::repeat(1.0)))
             .collect();
-        if identity && extra.iter().all(|&(b, _)| inside(b)) {
+        if self.is_identity(p.ncols())
+            && extra.iter().all(|&(b, _)| block_positions(p, b).is_some())
+        {
             return None;
         }
         let ones = SparseColMat::new(p.to_owned().expect("the pattern fits in memory"), {
@@ -400,32 +404,29 @@ impl InterfaceSystem {
         a: &SparseColMat<usize, f64>,
         extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
     ) -> Option<SparseColMat<usize, f64>> {
-        if self.n != a.ncols()
-            || self
-                .new_of_free
-                .iter()
-                .enumerate()
-                .any(|(i, &k)| k as usize != i)
-        {
+        if !self.is_identity(a.ncols()) {
             return None;
         }
         let mut out = a.clone();
         for (b, mm) in extra {
+            let pos = block_positions(out.symbolic(), *b)?;
+            let vals = out.val_mut();
             for c in 0..6 {
-                let col = b + c;
-                let range = out.symbolic().col_range(col);
-                let rows = &out.symbolic().row_idx()[range.clone()];
-                let mut pos = [0usize; 6];
-                for (r, p) in pos.iter_mut().enumerate().skip(c) {
-                    *p = range.start + rows.binary_search(&(b + r)).ok()?;
-                }
-                let vals = out.val_mut();
-                for (r, &p) in pos.iter().enumerate().skip(c) {
-                    vals[p] += mm[(r, c)];
+                for r in c..6 {
+                    vals[pos[c][r]] += mm[(r, c)];
                 }
             }
         }
         Some(out)
+    }
+
+    /// Whether `T` is the identity on a matrix of `n_cols` columns: no spider, the new DOFs
+    /// the free ones in order.
+    fn is_identity(&self, n_cols: usize) -> bool {
+        self.n == n_cols
+            && (self.new_of_free.iter())
+                .enumerate()
+                .all(|(i, &k)| k as usize == i)
     }
 
     /// The new DOF indices of the interface points (6 per point, in point order).
