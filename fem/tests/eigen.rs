@@ -540,6 +540,53 @@ fn sturm_check_catches_a_removed_mode() {
 }
 
 #[test]
+fn a_known_count_below_a_shift_replaces_the_sturm_factorisation() {
+    let (k, m, _) = fe2d(12);
+    let p = EigenParams {
+        n_modes: 6,
+        ..Default::default()
+    };
+    let plain = solve_sparse(k.as_ref(), m.as_ref(), &p).unwrap();
+    let top = *plain.eigenvalues.last().unwrap();
+    let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Amd).unwrap();
+    // the count below a shift just above the 6th eigenvalue, from a factorisation of our own
+    let s = top * (1.0 + 1e-6);
+    let count = sym
+        .factor(k.as_ref(), m.as_ref(), s, FactorKind::Lblt, 1e-13, Par::Seq)
+        .unwrap()
+        .inertia()
+        .negative;
+    assert_eq!(count, plain.eigenvalues.len());
+    let known = EigenParams {
+        count_below: Some((s, count)),
+        ..p.clone()
+    };
+    let sol = solve_sparse(k.as_ref(), m.as_ref(), &known).unwrap();
+    assert_eq!(sol.eigenvalues, plain.eigenvalues);
+    assert_eq!(sol.info.factorizations, plain.info.factorizations - 1);
+    assert_eq!((sol.info.sturm_shift, sol.info.sturm_count), (s, count));
+    // a wrong count fails the check (after the retries), as a missed mode would
+    let wrong = EigenParams {
+        count_below: Some((s, count + 1)),
+        ..p.clone()
+    };
+    match solve_sparse(k.as_ref(), m.as_ref(), &wrong) {
+        Err(EigenError::MissedModes {
+            expected, shift, ..
+        }) => assert_eq!((expected, shift), (count + 1, s)),
+        other => panic!("expected MissedModes, got {other:?}"),
+    }
+    // a count below the highest reported eigenvalue cannot confirm it: the check factors
+    let below = EigenParams {
+        count_below: Some((0.5 * top, 1)),
+        ..p
+    };
+    let sol = solve_sparse(k.as_ref(), m.as_ref(), &below).unwrap();
+    assert_eq!(sol.info.factorizations, plain.info.factorizations);
+    assert_eq!(sol.info.sturm_shift, plain.info.sturm_shift);
+}
+
+#[test]
 fn singular_k_at_zero_shift_names_the_dof() {
     // clamped chain plus one DOF (index 37) that has mass but no stiffness at all
     let n = 120;

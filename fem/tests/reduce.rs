@@ -500,14 +500,24 @@ fn cutoff_selects_the_modes_below_it_and_damping_follows_adams() {
         stress_modes: false,
         ..Default::default()
     };
-    let (b12, _) = reduce(&model, &base, MeshSource::from_bytes("c", &bytes)).unwrap();
+    let (b12, i12) = reduce(&model, &base, MeshSource::from_bytes("c", &bytes)).unwrap();
+    // a count of modes: the Sturm check factors K_ii − σ_c M_ii once at the end
+    assert_eq!(i12.eigen.factorizations, 1);
     let fc = 0.5 * (b12.fixed_interface_hz[6] + b12.fixed_interface_hz[7]);
     let cut = ReduceOptions {
         modes: ModeSelection::Cutoff(fc),
         ..base.clone()
     };
-    let (bc, _) = reduce(&model, &cut, MeshSource::from_bytes("c", &bytes)).unwrap();
+    let (bc, ic) = reduce(&model, &cut, MeshSource::from_bytes("c", &bytes)).unwrap();
     assert_eq!(bc.fixed_interface_hz.len(), 7);
+    // a cutoff: the inertia at the cutoff, which counted the modes, is the Sturm check
+    assert_eq!(ic.eigen.factorizations, 0);
+    assert_eq!(ic.eigen.sturm_count, 7);
+    let sigma = (2.0 * std::f64::consts::PI * fc).powi(2);
+    assert_eq!(ic.eigen.sturm_shift, sigma);
+    for (a, b) in bc.fixed_interface_hz.iter().zip(&b12.fixed_interface_hz) {
+        assert!(rel(*a, *b) < 1e-9, "{a} vs {b}");
+    }
     for m in &b12.modes {
         assert_eq!(m.damping_ratio, adams_default_ratio(m.frequency_hz));
     }

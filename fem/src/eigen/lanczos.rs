@@ -229,6 +229,28 @@ fn sturm_inner(
     Ok(expected)
 }
 
+/// The Sturm check against a count the caller knows: `count` eigenvalues lie below `shift`
+/// (the inertia of a factorisation of `K − shift·M` made elsewhere), and every reported
+/// eigenvalue lies below it, so the check holds exactly when `count` of them were found.
+fn known_count_check(
+    eigenvalues: &[f64],
+    shift: f64,
+    count: usize,
+    info: &mut EigenInfo,
+) -> Result<usize, EigenError> {
+    let found = eigenvalues.iter().filter(|&&l| l < shift).count();
+    info.sturm_count = count;
+    info.sturm_shift = shift;
+    if found != count {
+        return Err(EigenError::MissedModes {
+            expected: count,
+            found,
+            shift,
+        });
+    }
+    Ok(count)
+}
+
 /// Counters and the factor used by the iteration.
 struct Ctx<'a, 'f> {
     m: SparseColMatRef<'a, usize, f64>,
@@ -948,33 +970,25 @@ where
                     info,
                 };
                 let mut sturm_info = EigenInfo::default();
+                // a count the caller already knows settles the check when it covers every
+                // reported eigenvalue; else K − σ_c M is factored (beside `work`)
+                let known = params
+                    .count_below
+                    .filter(|&(s, _)| sol.eigenvalues.iter().all(|&l| l < s));
+                let check = |info: &mut EigenInfo| match known {
+                    Some((s, count)) => known_count_check(&sol.eigenvalues, s, count, info),
+                    None => sturm_inner(sym, k, m, &sol.eigenvalues, sigma_c, params, info),
+                };
                 let (check, extra) = match work {
-                    Some(f) => rayon::join(
-                        || {
-                            sturm_inner(
-                                sym,
-                                k,
-                                m,
-                                &sol.eigenvalues,
-                                sigma_c,
-                                params,
-                                &mut sturm_info,
-                            )
-                        },
-                        || Some(f(&sol)),
-                    ),
-                    None => (
-                        sturm_inner(
-                            sym,
-                            k,
-                            m,
-                            &sol.eigenvalues,
-                            sigma_c,
-                            params,
-                            &mut sturm_info,
-                        ),
-                        None,
-                    ),
+                    Some(f) if known.is_none() => {
+                        rayon::join(|| check(&mut sturm_info), || Some(f(&sol)))
+                    }
+                    Some(f) => {
+                        let c = check(&mut sturm_info);
+                        let r = c.is_ok().then(|| f(&sol));
+                        (c, r)
+                    }
+                    None => (check(&mut sturm_info), None),
                 };
                 sol.info.factorizations += sturm_info.factorizations;
                 sol.info.factorization_time += sturm_info.factorization_time;

@@ -219,6 +219,11 @@ pub struct EigenParams {
     pub require_definite: bool,
     /// Seed of the start block. Default 0x5EED.
     pub seed: u64,
+    /// `Some((s, c))`: `K − sM` is known to have `c` negative pivots, from a factorisation the
+    /// caller has already made (`fem reduce --cutoff` counts the modes below its cutoff this
+    /// way). When every reported eigenvalue lies below `s`, the Sturm check compares with `c`
+    /// instead of factoring `K − σ_c M` again. Default `None`.
+    pub count_below: Option<(f64, usize)>,
 }
 
 impl Default for EigenParams {
@@ -240,6 +245,7 @@ impl Default for EigenParams {
             par: Par::Seq,
             require_definite: false,
             seed: 0x5EED,
+            count_below: None,
         }
     }
 }

@@ -34,6 +34,10 @@
 //! factorisation (sequential) runs concurrently with the projection and the full-DOF shapes
 //! ([`craig_bampton_with`]); in [`reduce`] the elements' stress operators and the mass
 //! properties, which need no modes, are built concurrently with the whole eigen-solution.
+//! With a cutoff frequency ([`ModeSelection::Cutoff`]) the factorisation at the cutoff that
+//! counts the modes below it is the Sturm check too ([`EigenParams::count_below`]): when all
+//! the modes found lie below the cutoff, none is factored at the end (on the 37k cabinet with
+//! a 90 Hz cutoff, 14 modes: 7.3–8.3 → 6.9–7.3 s, two interleaved pairs).
 
 use std::time::Instant;
 
@@ -182,8 +186,9 @@ pub fn craig_bampton(
 
 /// [`craig_bampton`], and `after` on the result, run concurrently with the Sturm check of the
 /// fixed-interface modes (the check's factorisation is sequential; on two cores the
-/// projection, orthonormalisation and `after` overlap it). `after`'s result is returned only
-/// once the check has passed.
+/// projection, orthonormalisation and `after` overlap it; with a cutoff the count at the
+/// cutoff is the check and `after` follows it). `after`'s result is returned only once the
+/// check has passed.
 ///
 /// # Errors
 /// Those of [`craig_bampton`] and of `after`.
@@ -429,8 +434,10 @@ where
     timing.constraint_solve_s = tt.elapsed().as_secs_f64();
     let tt = Instant::now();
     // Fixed-interface modes.
-    let n_wanted = match modes {
-        ModeSelection::Count(c) => c,
+    // with a cutoff, the count of modes below it (the inertia at the cutoff) is also the
+    // Sturm check of the fixed-interface modes: no second factorisation at the end
+    let (n_wanted, cutoff_shift) = match modes {
+        ModeSelection::Count(c) => (c, None),
         ModeSelection::Cutoff(fc) => {
             if !(fc.is_finite() && fc > 0.0) {
                 return Err(ReduceError::Options(format!(
@@ -448,7 +455,7 @@ where
                     params.par,
                 )
                 .map_err(singular)?;
-            f.inertia().negative
+            (f.inertia().negative, Some(sigma))
         }
     };
     // T = [I 0; Ψ Φ], K̂ = TᵀKT, M̂ = TᵀMT, orthonormalisation, then the caller's `after`.
@@ -505,6 +512,7 @@ where
     } else {
         let mut p = params.clone();
         p.n_modes = n_wanted;
+        p.count_below = cutoff_shift.map(|s| (s, n_wanted));
         // A basis of 5·nev columns (the eigen-solver's default is 4·nev + b): the 20 modes of
         // the cabinets then converge without a thick restart (whose V·Y products cost more
         // than the extra columns), and the completion check stops the basis early otherwise.
