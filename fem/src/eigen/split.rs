@@ -816,9 +816,15 @@ impl SplitSymbolic {
         let stack = MemStack::new(&mut mem);
         // faer zero-fills the values itself; a recycled buffer has its pages mapped already
         let mut values = std::mem::take(&mut *half.spare.lock().unwrap_or_else(|e| e.into_inner()));
-        // a recycled buffer lost its separator panels (see `drop_separator_panels`): only
-        // those pages are new
-        values.resize(half.symbolic.len_val(), 0.0);
+        if values.capacity() == 0 {
+            // a fresh buffer from zeroed pages, which faer's fill is the first to write
+            // (`resize` would write every value once more before it)
+            values = vec![0.0; half.symbolic.len_val()];
+        } else {
+            // a recycled buffer lost its separator panels (see `drop_separator_panels`): only
+            // those pages are new
+            values.resize(half.symbolic.len_val(), 0.0);
+        }
         if ldlt {
             let r = supernodal::factorize_supernodal_numeric_ldlt(
                 &mut values,
