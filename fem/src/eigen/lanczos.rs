@@ -667,8 +667,9 @@ where
         rng: SplitMix(params.seed),
     };
     let cols = mcap + b;
-    let mut v = Mat::<f64>::zeros(n, cols);
-    let mut w = Mat::<f64>::zeros(n, cols);
+    // V and W zero-filled on both cores: their first writes are page faults (37k cabinet:
+    // 0.09 s on one thread, 0.05 s on two)
+    let (mut v, mut w) = rayon::join(|| Mat::<f64>::zeros(n, cols), || Mat::<f64>::zeros(n, cols));
     let mut t = Mat::<f64>::zeros(cols, cols);
 
     // start block: purified random block A⁻¹ M R
