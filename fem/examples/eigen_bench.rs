@@ -90,7 +90,7 @@ fn main() {
             &[false, true]
         };
         for &split in modes {
-            factor_bench(sys.k.as_ref(), sys.m.as_ref(), &params, split, repeat);
+            factor_bench(sys.k(), sys.m(), &params, split, repeat);
         }
         return;
     }
@@ -104,23 +104,18 @@ fn main() {
     };
     let sol = if let Some(split) = force {
         // as solve_sparse, with the factorisation split (or not) at the top separator
-        let sym = fem::eigen::ShiftedSymbolic::new_with_split(
-            sys.k.as_ref(),
-            sys.m.as_ref(),
-            &params.ordering,
-            split,
-        )
-        .expect("symbolic");
-        fem::eigen::solve_sparse_with_symbolic(&sym, sys.k.as_ref(), sys.m.as_ref(), &params)
-            .expect("solve")
+        let sym =
+            fem::eigen::ShiftedSymbolic::new_with_split(sys.k(), sys.m(), &params.ordering, split)
+                .expect("symbolic");
+        fem::eigen::solve_sparse_with_symbolic(&sym, sys.k(), sys.m(), &params).expect("solve")
     } else {
-        solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params).expect("solve")
+        solve_sparse(sys.k(), sys.m(), &params).expect("solve")
     };
     let t_sol = t1.elapsed();
     let f = &sol.info;
     println!(
         "n {} rigid {} f {:.4?}\nnnz(L) {} flops {:.3e} factorizations {} solves {} restarts {}",
-        sys.k.nrows(),
+        sys.k().nrows(),
         sol.n_rigid,
         sol.elastic_frequencies_hz(),
         f.nnz_l,

@@ -279,6 +279,12 @@ impl Assembler {
         self.symbolic.as_ref()
     }
 
+    /// A copy of [`Assembler::pattern`].
+    pub fn pattern_copy(&self) -> SymbolicSparseColMat<usize> {
+        self.check_maps();
+        self.symbolic.clone()
+    }
+
     /// Stored entries of the pattern (lower triangle).
     pub fn nnz(&self) -> usize {
         self.nnz
@@ -329,6 +335,14 @@ impl Assembler {
         let (k, m) = self.fill(model, true, Some(mass));
         let (sk, sm) = rayon::join(|| self.symbolic.clone(), || self.symbolic.clone());
         (SparseColMat::new(sk, k), SparseColMat::new(sm, m))
+    }
+
+    /// The values of K and M of kind `mass` on [`Assembler::pattern`], in one pass over the
+    /// elements: [`Assembler::assemble_pair`] without its two copies of the pattern (for a
+    /// caller that keeps one pattern for both, as [`crate::modal::System`] does).
+    pub fn assemble_pair_values(&self, model: &ShellModel, mass: MassKind) -> (Vec<f64>, Vec<f64>) {
+        self.check_maps();
+        self.fill(model, true, Some(mass))
     }
 
     /// The value arrays of K (if `stiffness`) and M (if `mass`; empty vectors otherwise).

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use faer::Mat;
-use faer::sparse::SparseColMat;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 
 use crate::assembly::{Assembler, singular_error};
 use crate::constraint::{Fix, fixed_dofs};
@@ -111,15 +111,17 @@ pub struct ModalResult {
     pub timing: ModalTiming,
 }
 
-/// The assembled system, for export or further analysis.
+/// The assembled system, for export or further analysis: K and M on one pattern (the
+/// assembler's, copied once), read through [`System::k`] and [`System::m`].
 #[derive(Debug, Clone)]
 pub struct System {
     /// The pattern and DOF numbering.
     pub assembler: Assembler,
-    /// Stiffness (lower triangle).
-    pub k: SparseColMat<usize, f64>,
-    /// Mass (lower triangle).
-    pub m: SparseColMat<usize, f64>,
+    /// The lower-triangle pattern K and M share (a copy of the assembler's: it stays when
+    /// [`Assembler::release_maps`] frees that one).
+    pattern: SymbolicSparseColMat<usize>,
+    k_values: Vec<f64>,
+    m_values: Vec<f64>,
     /// Time to build the pattern.
     pub pattern_time: Duration,
     /// Time to assemble K and M.
@@ -129,6 +131,18 @@ pub struct System {
     pub analysis: Option<Arc<ShiftedSymbolic>>,
     /// Wall time of the assembly and, when present, the analysis that ran beside it.
     pub assembly_wall: Duration,
+}
+
+impl System {
+    /// Stiffness K (lower triangle).
+    pub fn k(&self) -> SparseColMatRef<'_, usize, f64> {
+        SparseColMatRef::new(self.pattern.as_ref(), &self.k_values)
+    }
+
+    /// Mass M (lower triangle), on the pattern of [`System::k`].
+    pub fn m(&self) -> SparseColMatRef<'_, usize, f64> {
+        SparseColMatRef::new(self.pattern.as_ref(), &self.m_values)
+    }
 }
 
 /// Assemble K and M of `model` with the supports `fixes`.
@@ -160,7 +174,7 @@ pub fn assemble_system_analysed(
 }
 
 /// As [`assemble_system_analysed`], and the assembler's pattern and scatter maps freed
-/// ([`Assembler::release_maps`]; K and M keep their own pattern) for a run that assembles
+/// ([`Assembler::release_maps`]; K and M keep their shared copy of the pattern) for a run that assembles
 /// nothing more, such as `fem modal`: 93 MB less on the 37k cabinet, 4 % of its peak.
 ///
 /// # Errors
@@ -189,11 +203,14 @@ fn assemble(
     let pattern_time = t0.elapsed();
     let t1 = Instant::now();
     let ordering = ordering.filter(|_| assembler.n() >= crate::eigen::DENSE_FALLBACK_DOFS);
-    let ((k, m, assembly_time), analysis) = rayon::join(
+    let ((pattern, (k_values, m_values), assembly_time), analysis) = rayon::join(
         || {
             let t = Instant::now();
-            let (k, m) = assembler.assemble_pair(model, mass);
-            (k, m, t.elapsed())
+            let (values, pattern) = rayon::join(
+                || assembler.assemble_pair_values(model, mass),
+                || assembler.pattern_copy(),
+            );
+            (pattern, values, t.elapsed())
         },
         || {
             ordering.map(|o| {
@@ -205,8 +222,9 @@ fn assemble(
     let analysis = analysis.transpose()?.map(Arc::new);
     Ok(System {
         assembler,
-        k,
-        m,
+        pattern,
+        k_values,
+        m_values,
         pattern_time,
         assembly_time,
         analysis,
@@ -262,8 +280,8 @@ pub fn modal_with_system(
         params.max_basis = params.max_basis.or(Some(4 * nev + params.block_size));
     }
     let solved = match &sys.analysis {
-        Some(sym) => solve_sparse_with_symbolic(sym, sys.k.as_ref(), sys.m.as_ref(), &params),
-        None => solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &params),
+        Some(sym) => solve_sparse_with_symbolic(sym, sys.k(), sys.m(), &params),
+        None => solve_sparse(sys.k(), sys.m(), &params),
     };
     let sol: EigenSolution = match solved {
         Ok(s) => s,
@@ -293,7 +311,7 @@ pub fn modal_with_system(
     let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
     let r_full = rigid_body_influence(&coords, [com.x, com.y, com.z]);
     let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
-    let part = participation(sys.m.as_ref(), sol.vectors.as_ref(), r.as_ref(), params.par)?;
+    let part = participation(sys.m(), sol.vectors.as_ref(), r.as_ref(), params.par)?;
     let total_mass = model.total_mass();
     let modes = (0..sol.eigenvalues.len())
         .map(|i| Mode {

@@ -82,11 +82,14 @@ fn mixed_plate() -> ShellModel {
         .unwrap()
 }
 
-fn bits(a: &Sp) -> Vec<u64> {
+fn bits(a: faer::sparse::SparseColMatRef<'_, usize, f64>) -> Vec<u64> {
     a.val().iter().map(|v| v.to_bits()).collect()
 }
 
-fn same_structure(a: &Sp, b: &Sp) {
+fn same_structure(
+    a: faer::sparse::SparseColMatRef<'_, usize, f64>,
+    b: faer::sparse::SparseColMatRef<'_, usize, f64>,
+) {
     assert_eq!(a.nrows(), b.nrows());
     assert_eq!(a.symbolic().col_ptr(), b.symbolic().col_ptr());
     assert_eq!(a.symbolic().row_idx(), b.symbolic().row_idx());
@@ -100,23 +103,23 @@ fn check_against_old(model: &ShellModel, fixes: &[Fix], mass: MassKind) {
     let old = old_pattern(model, &asm.dofs);
     let (k_old, m_old) = old.assemble_pair(model, mass);
     let (k, m) = asm.assemble_pair(model, mass);
-    same_structure(&k, &k_old);
-    same_structure(&m, &m_old);
+    same_structure(k.as_ref(), k_old.as_ref());
+    same_structure(m.as_ref(), m_old.as_ref());
     assert!(
-        bits(&k) == bits(&k_old),
+        bits(k.as_ref()) == bits(k_old.as_ref()),
         "K differs from the reference assembly"
     );
     assert!(
-        bits(&m) == bits(&m_old),
+        bits(m.as_ref()) == bits(m_old.as_ref()),
         "M differs from the reference assembly"
     );
     let k1 = asm.assemble(model, Operator::Stiffness);
     let m1 = asm.assemble(model, Operator::Mass(mass));
-    assert!(bits(&k1) == bits(&k_old) && bits(&m1) == bits(&m_old));
+    assert!(bits(k1.as_ref()) == bits(k_old.as_ref()) && bits(m1.as_ref()) == bits(m_old.as_ref()));
     let sys = fem::modal::assemble_system(model, fixes, mass).unwrap();
-    assert!(bits(&sys.k) == bits(&k_old) && bits(&sys.m) == bits(&m_old));
+    assert!(bits(sys.k()) == bits(k_old.as_ref()) && bits(sys.m()) == bits(m_old.as_ref()));
     // a sanity check that the comparison can fail: K and M differ
-    assert!(bits(&k) != bits(&m));
+    assert!(bits(k.as_ref()) != bits(m.as_ref()));
 }
 
 #[test]
@@ -163,7 +166,11 @@ fn assembly_does_not_depend_on_the_thread_count() {
             .install(|| {
                 let asm = Assembler::new(&model, &fixed).unwrap();
                 let (k, m) = asm.assemble_pair(&model, MassKind::Consistent);
-                (bits(&k), bits(&m), k.symbolic().row_idx().to_vec())
+                (
+                    bits(k.as_ref()),
+                    bits(m.as_ref()),
+                    k.symbolic().row_idx().to_vec(),
+                )
             })
     };
     let one = run(1);
@@ -173,7 +180,7 @@ fn assembly_does_not_depend_on_the_thread_count() {
 }
 
 /// Dense `A` from the stored lower triangle (upper part mirrored).
-fn dense_sym(a: &Sp) -> Mat<f64> {
+fn dense_sym(a: faer::sparse::SparseColMatRef<'_, usize, f64>) -> Mat<f64> {
     let n = a.nrows();
     let mut d = Mat::zeros(n, n);
     for j in 0..n {
@@ -200,8 +207,8 @@ fn free_k_holds_rigid_motions_and_m_the_exact_mass() {
         let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
         let r_full = rigid_body_influence(&coords, [0.1, 0.2, -0.3]);
         let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
-        let kr = sym_lower_mul(sys.k.as_ref(), r.as_ref(), Par::Seq);
-        let kmax = sys.k.val().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let kr = sym_lower_mul(sys.k(), r.as_ref(), Par::Seq);
+        let kmax = sys.k().val().iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let rmax = r.norm_max();
         // ‖K r‖∞ against the size of the terms that cancel in it
         assert!(
@@ -210,7 +217,7 @@ fn free_k_holds_rigid_motions_and_m_the_exact_mass() {
             kr.norm_max(),
             kmax * rmax
         );
-        let mr = sym_lower_mul(sys.m.as_ref(), r.as_ref(), Par::Seq);
+        let mr = sym_lower_mul(sys.m(), r.as_ref(), Par::Seq);
         let total = model.total_mass();
         for d in 0..3 {
             let md: f64 = (0..dm.n_free()).map(|i| r[(i, d)] * mr[(i, d)]).sum();
@@ -236,7 +243,7 @@ fn assembled_matrices_equal_a_dense_scatter_and_are_symmetric() {
     let sys = fem::modal::assemble_system(&model, &fixes, MassKind::Consistent).unwrap();
     let dm = &sys.assembler.dofs;
     let n = dm.n_free();
-    for (a, stiff) in [(&sys.k, true), (&sys.m, false)] {
+    for (a, stiff) in [(sys.k(), true), (sys.m(), false)] {
         // full dense scatter of the element matrices (both triangles)
         let mut d = Mat::<f64>::zeros(n, n);
         let mut add = |nodes: &[u32], e: &dyn Fn(usize, usize) -> f64| {
@@ -370,15 +377,15 @@ fn block_product_equals_a_dense_product() {
 fn block_product_does_not_depend_on_threads_on_a_large_matrix() {
     let model = cabinet_2k(false);
     let sys = fem::modal::assemble_system(&model, &[], MassKind::Consistent).unwrap();
-    let n = sys.m.nrows();
+    let n = sys.m().nrows();
     let x = Mat::from_fn(n, 6, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
-    let seq = sym_lower_mul(sys.m.as_ref(), x.as_ref(), Par::Seq);
+    let seq = sym_lower_mul(sys.m(), x.as_ref(), Par::Seq);
     let in_pool = |t: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
             .unwrap()
-            .install(|| sym_lower_mul(sys.m.as_ref(), x.as_ref(), Par::rayon(0)))
+            .install(|| sym_lower_mul(sys.m(), x.as_ref(), Par::rayon(0)))
     };
     let one = in_pool(1);
     let scale = seq.norm_max();
@@ -400,7 +407,7 @@ fn block_product_does_not_depend_on_threads_on_a_large_matrix() {
     }
     // a column alone gives the same as within the block
     let x0 = x.subcols(0, 1).to_owned();
-    let y0 = sym_lower_mul(sys.m.as_ref(), x0.as_ref(), Par::Seq);
+    let y0 = sym_lower_mul(sys.m(), x0.as_ref(), Par::Seq);
     for i in 0..n {
         assert!((y0[(i, 0)] - seq[(i, 0)]).abs() <= 1e-14 * scale);
     }
@@ -420,9 +427,14 @@ fn released_assembler_keeps_the_system_and_refuses_to_assemble_again() {
     let once =
         fem::modal::assemble_system_analysed_once(&model, &fixes, MassKind::Consistent, &ordering)
             .unwrap();
-    assert_eq!(bits(&kept.k), bits(&once.k));
-    assert_eq!(bits(&kept.m), bits(&once.m));
-    same_structure(&kept.k, &once.k);
+    assert_eq!(bits(kept.k()), bits(once.k()));
+    assert_eq!(bits(kept.m()), bits(once.m()));
+    same_structure(kept.k(), once.k());
+    // K and M share one pattern
+    assert!(std::ptr::eq(
+        once.k().symbolic().row_idx(),
+        once.m().symbolic().row_idx()
+    ));
     assert_eq!(kept.assembler.n(), once.assembler.n());
     assert_eq!(kept.assembler.nnz(), once.assembler.nnz());
     assert_eq!(kept.assembler.dofs.full, once.assembler.dofs.full);
@@ -431,5 +443,5 @@ fn released_assembler_keeps_the_system_and_refuses_to_assemble_again() {
     }));
     assert!(again.is_err(), "assembly after release_maps must panic");
     let k = kept.assembler.assemble(&model, Operator::Stiffness);
-    assert_eq!(bits(&k), bits(&kept.k));
+    assert_eq!(bits(k.as_ref()), bits(kept.k()));
 }

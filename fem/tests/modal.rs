@@ -179,8 +179,8 @@ fn free_free_plate_six_rigid_modes_and_dense_agreement() {
         assert_eq!(r.modes.len(), 14);
         let sys = assemble_system(&model, &[], MassKind::Consistent).unwrap();
         let dense = fem::eigen::solve_dense(
-            sys.k.as_ref(),
-            sys.m.as_ref(),
+            sys.k(),
+            sys.m(),
             &fem::eigen::EigenParams {
                 n_modes: 8,
                 ..Default::default()
@@ -249,11 +249,10 @@ fn assembled_mass_is_exact() {
             let mut s = 0.0;
             for j in 0..n {
                 for (&i, &v) in sys
-                    .m
-                    .as_ref()
+                    .m()
                     .row_idx_of_col_raw(j)
                     .iter()
-                    .zip(sys.m.as_ref().val_of_col(j))
+                    .zip(sys.m().val_of_col(j))
                 {
                     let w = if i == j { 1.0 } else { 2.0 };
                     s += w * u[i] * v * u[j];

@@ -47,10 +47,10 @@ pub(crate) fn grid(nx: usize, ny: usize, d: usize) -> (Sp, Sp) {
 #[test]
 fn nested_dissection_is_a_permutation_of_the_cabinet_dofs() {
     let sys = cabinet("cabinet_2k.msh");
-    let n = sys.k.nrows();
+    let n = sys.k().nrows();
     for fwd in [
-        nested_dissection(sys.k.symbolic()).unwrap(),
-        metis_nested_dissection(sys.k.symbolic()).unwrap(),
+        nested_dissection(sys.k().symbolic()).unwrap(),
+        metis_nested_dissection(sys.k().symbolic()).unwrap(),
     ] {
         assert_permutation(&fwd, n);
         // 6 DOFs per node, kept together and in order
@@ -60,7 +60,7 @@ fn nested_dissection_is_a_permutation_of_the_cabinet_dofs() {
         }
     }
     for ordering in [Ordering::NestedDissection, Ordering::Metis] {
-        let sym = ShiftedSymbolic::new(sys.k.as_ref(), sys.m.as_ref(), &ordering).unwrap();
+        let sym = ShiftedSymbolic::new(sys.k(), sys.m(), &ordering).unwrap();
         assert_permutation(sym.perm(), n);
     }
 }
@@ -70,7 +70,7 @@ fn metis_fill_no_worse_than_the_own_nested_dissection_on_the_cabinet() {
     // measured: on the 37k cabinet nnz(L) 53.0 M against 56.1 M; a few per cent of slack here
     // for the small mesh, where both are close
     let sys = cabinet("cabinet_2k.msh");
-    let (k, m) = (sys.k.as_ref(), sys.m.as_ref());
+    let (k, m) = (sys.k(), sys.m());
     let own = ShiftedSymbolic::new(k, m, &Ordering::NestedDissection).unwrap();
     let metis = ShiftedSymbolic::new(k, m, &Ordering::Metis).unwrap();
     let amd = ShiftedSymbolic::new(k, m, &Ordering::SupervariableAmd).unwrap();
@@ -89,7 +89,7 @@ fn metis_orders_are_the_same_when_computed_concurrently() {
     // METIS's random generator is global (GKlib): without the lock around the call, orders
     // computed at the same time on several threads differed from the sequential one
     let sys = cabinet("cabinet_2k.msh");
-    let pattern = sys.k.symbolic();
+    let pattern = sys.k().symbolic();
     let reference = metis_nested_dissection(pattern).unwrap();
     let orders: Vec<Vec<usize>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..4)
@@ -189,7 +189,7 @@ fn cabinet_modes_equal_those_with_supervariable_amd() {
             ordering,
             ..Default::default()
         };
-        solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &p).unwrap()
+        solve_sparse(sys.k(), sys.m(), &p).unwrap()
     };
     let a = solve(Ordering::SupervariableAmd);
     for b in [solve(Ordering::NestedDissection), solve(Ordering::Metis)] {

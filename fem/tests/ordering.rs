@@ -201,8 +201,8 @@ fn grid_fill_near_the_nested_dissection_bound() {
 fn cabinet_orders_are_permutations_keeping_node_blocks() {
     for name in ["cabinet_2k.msh", "cabinet_10k.msh"] {
         let sys = cabinet(name);
-        let n = sys.k.nrows();
-        let union = union_pattern(sys.k.symbolic(), sys.m.symbolic());
+        let n = sys.k().nrows();
+        let union = union_pattern(sys.k().symbolic(), sys.m().symbolic());
         let fwd = nested_dissection(union.as_ref()).unwrap();
         assert_permutation(&fwd, n);
         // 6 DOFs per node, kept together and in order
@@ -212,7 +212,7 @@ fn cabinet_orders_are_permutations_keeping_node_blocks() {
         }
         // the ordering inside the symbolic analysis is the same one
         for ordering in [Ordering::NestedDissection, Ordering::SupervariableAmd] {
-            let sym = ShiftedSymbolic::new(sys.k.as_ref(), sys.m.as_ref(), &ordering).unwrap();
+            let sym = ShiftedSymbolic::new(sys.k(), sys.m(), &ordering).unwrap();
             assert_permutation(sym.perm(), n);
             if ordering == Ordering::NestedDissection {
                 assert_eq!(sym.perm(), &fwd[..], "{name}");
@@ -232,7 +232,7 @@ fn cabinet_modes_equal_those_with_dof_amd() {
             ordering,
             ..Default::default()
         };
-        solve_sparse(sys.k.as_ref(), sys.m.as_ref(), &p).unwrap()
+        solve_sparse(sys.k(), sys.m(), &p).unwrap()
     };
     let a = solve(Ordering::Amd);
     let b = solve(Ordering::NestedDissection);

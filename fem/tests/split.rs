@@ -28,7 +28,10 @@ pub(crate) fn cabinet(name: &str) -> (Sp, Sp) {
     let sys =
         fem::modal::assemble_system(&model, &[Fix::parse("feet").unwrap()], MassKind::Consistent)
             .expect("assembly");
-    (sys.k, sys.m)
+    let owned = |a: faer::sparse::SparseColMatRef<'_, usize, f64>| {
+        Sp::new(a.symbolic().to_owned().expect("pattern"), a.val().to_vec())
+    };
+    (owned(sys.k()), owned(sys.m()))
 }
 
 /// `nx × ny` grid, 2 DOFs per node, springs of random stiffness between neighbours (and a
@@ -355,7 +358,7 @@ fn split_free_cabinet_at_zero_shift_is_singular() {
             .build()
             .expect("model");
     let sys = fem::modal::assemble_system(&model, &[], MassKind::Consistent).expect("assembly");
-    let (k, m) = (sys.k.as_ref(), sys.m.as_ref());
+    let (k, m) = (sys.k(), sys.m());
     let split =
         ShiftedSymbolic::new_with_split(k, m, &Ordering::NestedDissection, Some(0)).unwrap();
     assert!(split.split_sizes().is_some());

@@ -438,10 +438,10 @@ fn write_vtu(model: &ShellModel, r: &ModalResult, path: &Path) -> anyhow::Result
 
 fn export_mtx(model: &ShellModel, sys: &System, dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    for (name, a) in [("K.mtx", &sys.k), ("M.mtx", &sys.m)] {
+    for (name, a) in [("K.mtx", sys.k()), ("M.mtx", sys.m())] {
         let mut buf = Vec::new();
         fem::io::mtx::write_symmetric_lower(
-            a.as_ref(),
+            a,
             &format!(
                 "drumvib {name}: lower triangle of the free DOFs; see dofs.csv for the DOF of each row"
             ),
