@@ -299,6 +299,7 @@ impl Assembler {
         self.offsets = Vec::new();
         self.positions = Vec::new();
         self.released = true;
+        return_free_memory();
     }
 
     fn check_maps(&self) {
@@ -527,5 +528,18 @@ pub(crate) fn singular_error(
         node,
         dof: name,
         hint,
+    }
+}
+
+/// Hands the allocator's free pages back to the operating system (glibc's `malloc_trim`; a
+/// no-op elsewhere). Blocks freed below glibc's mmap threshold (which rises to 32 MB as large
+/// blocks are freed) stay resident in its arenas until reused: after the assembler's maps are
+/// released, 90 MB on the 37k cabinet, of which the factorisation and the Lanczos basis,
+/// allocated afresh, reuse only part (`fem modal`'s peak 44 MB lower with the trim).
+fn return_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: `malloc_trim` takes no pointers; it only releases free memory of the arenas.
+    unsafe {
+        libc::malloc_trim(0);
     }
 }
