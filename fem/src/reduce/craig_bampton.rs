@@ -41,7 +41,7 @@
 
 use std::time::Instant;
 
-use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Mat, MatRef, Side};
 
 use super::body::{
@@ -333,13 +333,16 @@ where
     let ni = interior.len();
     // K_ii, M_ii (lower) and K_ib (dense).
     // The interior numbering is increasing, so the interior rows of each interior column keep
-    // their sorted order: the blocks are cut out in place, without a triplet sort.
-    let split = |a: &SparseColMat<usize, f64>, kib: Option<&mut Mat<f64>>| {
+    // their sorted order: the blocks are cut out in place, without a triplet sort. When K and M
+    // share their pattern (no point mass off it), M_ii's values go on K_ii's pattern.
+    let (ks, ms) = (sys.k.symbolic(), sys.m.symbolic());
+    let shared = ks.col_ptr() == ms.col_ptr() && ks.row_idx() == ms.row_idx();
+    let split = |a: &SparseColMat<usize, f64>, kib: Option<&mut Mat<f64>>, pattern: bool| {
         let s = a.symbolic();
         let mut kib = kib;
-        let mut col_ptr = Vec::with_capacity(ni + 1);
+        let mut col_ptr = Vec::with_capacity(if pattern { ni + 1 } else { 0 });
         col_ptr.push(0usize);
-        let mut row_idx = Vec::with_capacity(a.compute_nnz());
+        let mut row_idx = Vec::with_capacity(if pattern { a.compute_nnz() } else { 0 });
         let mut vals = Vec::with_capacity(a.compute_nnz());
         for c in 0..n {
             let ic = pos_i[c];
@@ -349,7 +352,9 @@ where
                 let ir = pos_i[r];
                 match (ir != usize::MAX, ic != usize::MAX) {
                     (true, true) => {
-                        row_idx.push(ir);
+                        if pattern {
+                            row_idx.push(ir);
+                        }
                         vals.push(v);
                     }
                     (true, false) => {
@@ -365,21 +370,30 @@ where
                     (false, false) => {}
                 }
             }
-            if ic != usize::MAX {
+            if pattern && ic != usize::MAX {
                 col_ptr.push(row_idx.len());
             }
         }
-        let sym = SymbolicSparseColMat::new_checked(ni, ni, col_ptr, None, row_idx);
-        SparseColMat::new(sym, vals)
+        let sym =
+            pattern.then(|| SymbolicSparseColMat::new_checked(ni, ni, col_ptr, None, row_idx));
+        (sym, vals)
     };
-    let ((kii, kib), mii) = rayon::join(
+    let ((kii, kib), (mii_pattern, mii_values)) = rayon::join(
         || {
             let mut kib = Mat::<f64>::zeros(ni, nb);
-            let kii = split(&sys.k, Some(&mut kib));
-            (kii, kib)
+            let (sym, vals) = split(&sys.k, Some(&mut kib), true);
+            (SparseColMat::new(sym.expect("K_ii's pattern"), vals), kib)
         },
-        || split(&sys.m, None),
+        || split(&sys.m, None, !shared),
     );
+    let mii_own;
+    let mii = match mii_pattern {
+        Some(sym) => {
+            mii_own = SparseColMat::new(sym, mii_values);
+            mii_own.as_ref()
+        }
+        None => SparseColMatRef::new(kii.symbolic(), &mii_values),
+    };
 
     let singular = |e: EigenError| match e {
         EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. } => {
@@ -391,8 +405,8 @@ where
     timing.split_s = tt.elapsed().as_secs_f64();
     let tt = Instant::now();
     let sym = match analysis {
-        Some(a) if a.is_for(kii.as_ref(), mii.as_ref()) => a,
-        _ => ShiftedSymbolic::new(kii.as_ref(), mii.as_ref(), &params.ordering)?,
+        Some(a) if a.is_for(kii.as_ref(), mii) => a,
+        _ => ShiftedSymbolic::new(kii.as_ref(), mii, &params.ordering)?,
     };
     timing.symbolic_s = tt.elapsed().as_secs_f64();
     // Constraint modes Ψ = −K_ii⁻¹ K_ib: one factorisation, nb right-hand sides. The same
@@ -402,7 +416,7 @@ where
     let f0 = sym
         .factor(
             kii.as_ref(),
-            mii.as_ref(),
+            mii,
             0.0,
             FactorKind::Llt,
             params.pivot_tolerance,
@@ -448,7 +462,7 @@ where
             let f = sym
                 .factor(
                     kii.as_ref(),
-                    mii.as_ref(),
+                    mii,
                     sigma,
                     params.indefinite_factor,
                     params.pivot_tolerance,
@@ -521,7 +535,7 @@ where
         match p.shift {
             None | Some(0.0) => {
                 let (sol, res) =
-                    solve_sparse_with_factor_and(&sym, f0, kii.as_ref(), mii.as_ref(), &p, |sol| {
+                    solve_sparse_with_factor_and(&sym, f0, kii.as_ref(), mii, &p, |sol| {
                         project(sol.vectors.as_ref(), &sol.eigenvalues, &sol.info)
                     })
                     .map_err(singular)?;
@@ -531,8 +545,8 @@ where
             }
             Some(_) => {
                 drop(f0);
-                let sol = solve_sparse_with_symbolic(&sym, kii.as_ref(), mii.as_ref(), &p)
-                    .map_err(singular)?;
+                let sol =
+                    solve_sparse_with_symbolic(&sym, kii.as_ref(), mii, &p).map_err(singular)?;
                 project(sol.vectors.as_ref(), &sol.eigenvalues, &sol.info)?
             }
         }
