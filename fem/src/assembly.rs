@@ -291,9 +291,11 @@ impl Assembler {
     }
 
     /// Frees the pattern and the element scatter maps once K and M are assembled and nothing
-    /// more will be (the DOF numbering stays): 93 MB on the 37k cabinet, whose K and M hold
-    /// their own copies of the pattern. [`Assembler::assemble`], [`Assembler::assemble_pair`]
-    /// and [`Assembler::pattern`] panic afterwards.
+    /// more will be (the DOF numbering stays): 93 MB on the 37k cabinet, whose K and M keep a
+    /// copy of the pattern (one shared copy in [`crate::modal::System`]), and hands the
+    /// allocator's free pages back to the system (for the whole process, see
+    /// `return_free_memory`). [`Assembler::assemble`], [`Assembler::assemble_pair`] and
+    /// [`Assembler::pattern`] panic afterwards.
     pub fn release_maps(&mut self) {
         self.symbolic = SymbolicSparseColMat::new_checked(0, 0, vec![0], None, Vec::new());
         self.offsets = Vec::new();

@@ -539,51 +539,83 @@ fn sturm_check_catches_a_removed_mode() {
     }
 }
 
-#[test]
-fn a_known_count_below_a_shift_replaces_the_sturm_factorisation() {
-    let (k, m, _) = fe2d(12);
-    let p = EigenParams {
-        n_modes: 6,
-        ..Default::default()
-    };
-    let plain = solve_sparse(k.as_ref(), m.as_ref(), &p).unwrap();
-    let top = *plain.eigenvalues.last().unwrap();
+/// The number of eigenvalues below `s`, from an indefinite factorisation of `K − sM`.
+fn count_below(k: &Sp, m: &Sp, s: f64) -> usize {
     let sym = ShiftedSymbolic::new(k.as_ref(), m.as_ref(), &Ordering::Amd).unwrap();
-    // the count below a shift just above the 6th eigenvalue, from a factorisation of our own
-    let s = top * (1.0 + 1e-6);
-    let count = sym
-        .factor(k.as_ref(), m.as_ref(), s, FactorKind::Lblt, 1e-13, Par::Seq)
+    sym.factor(k.as_ref(), m.as_ref(), s, FactorKind::Lblt, 1e-13, Par::Seq)
         .unwrap()
         .inertia()
-        .negative;
-    assert_eq!(count, plain.eigenvalues.len());
-    let known = EigenParams {
-        count_below: Some((s, count)),
-        ..p.clone()
-    };
-    let sol = solve_sparse(k.as_ref(), m.as_ref(), &known).unwrap();
-    assert_eq!(sol.eigenvalues, plain.eigenvalues);
-    assert_eq!(sol.info.factorizations, plain.info.factorizations - 1);
-    assert_eq!((sol.info.sturm_shift, sol.info.sturm_count), (s, count));
-    // a wrong count fails the check (after the retries), as a missed mode would
-    let wrong = EigenParams {
-        count_below: Some((s, count + 1)),
-        ..p.clone()
-    };
-    match solve_sparse(k.as_ref(), m.as_ref(), &wrong) {
-        Err(EigenError::MissedModes {
-            expected, shift, ..
-        }) => assert_eq!((expected, shift), (count + 1, s)),
-        other => panic!("expected MissedModes, got {other:?}"),
+        .negative
+}
+
+#[test]
+fn a_known_count_below_a_shift_replaces_the_sturm_factorisation() {
+    // a clamped problem and a free–free one (whose count includes the six rigid-body modes)
+    for (k, m) in [
+        {
+            let (k, m, _) = fe2d(12);
+            (k, m)
+        },
+        truss3d(80, 7),
+    ] {
+        let p = EigenParams {
+            n_modes: 6,
+            ..Default::default()
+        };
+        let plain = solve_sparse(k.as_ref(), m.as_ref(), &p).unwrap();
+        let top = *plain.eigenvalues.last().unwrap();
+        // the count below a shift just above the highest reported eigenvalue
+        let s = top * (1.0 + 1e-6);
+        let count = count_below(&k, &m, s);
+        assert_eq!(count, plain.eigenvalues.len());
+        let known = EigenParams {
+            count_below: Some((s, count)),
+            ..p.clone()
+        };
+        let sol = solve_sparse(k.as_ref(), m.as_ref(), &known).unwrap();
+        assert_eq!(sol.eigenvalues, plain.eigenvalues);
+        assert_eq!(sol.info.factorizations, plain.info.factorizations - 1);
+        assert_eq!((sol.info.sturm_shift, sol.info.sturm_count), (s, count));
+        // a count that does not match what was found (wrong, or more modes below `s` than
+        // asked for) cannot settle the check: K − σ_c M is factored, as without a count
+        for c in [count - 1, count + 1] {
+            let other = EigenParams {
+                count_below: Some((s, c)),
+                ..p.clone()
+            };
+            let sol = solve_sparse(k.as_ref(), m.as_ref(), &other).unwrap();
+            assert_eq!(sol.eigenvalues, plain.eigenvalues);
+            assert_eq!(sol.info.factorizations, plain.info.factorizations);
+            assert_eq!(sol.info.sturm_shift, plain.info.sturm_shift);
+        }
+        let fewer = EigenParams {
+            n_modes: 4,
+            count_below: Some((s, count)),
+            ..p.clone()
+        };
+        let sol = solve_sparse(k.as_ref(), m.as_ref(), &fewer).unwrap();
+        assert!(sol.eigenvalues.len() < count);
+        assert_eq!(sol.info.sturm_count, sol.eigenvalues.len());
+        // a count below the highest reported eigenvalue cannot confirm it: the check factors
+        let below = EigenParams {
+            count_below: Some((0.5 * top, 1)),
+            ..p.clone()
+        };
+        let sol = solve_sparse(k.as_ref(), m.as_ref(), &below).unwrap();
+        assert_eq!(sol.info.factorizations, plain.info.factorizations);
+        assert_eq!(sol.info.sturm_shift, plain.info.sturm_shift);
+        let infinite = EigenParams {
+            count_below: Some((f64::INFINITY, count)),
+            ..p
+        };
+        assert!(matches!(
+            solve_sparse(k.as_ref(), m.as_ref(), &infinite),
+            Err(EigenError::InvalidParameter {
+                name: "count_below",
+                ..
+            })
+        ));
     }
-    // a count below the highest reported eigenvalue cannot confirm it: the check factors
-    let below = EigenParams {
-        count_below: Some((0.5 * top, 1)),
-        ..p
-    };
-    let sol = solve_sparse(k.as_ref(), m.as_ref(), &below).unwrap();
-    assert_eq!(sol.info.factorizations, plain.info.factorizations);
-    assert_eq!(sol.info.sturm_shift, plain.info.sturm_shift);
 }
 
 #[test]

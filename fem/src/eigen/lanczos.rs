@@ -26,9 +26,11 @@
 //! residuals are checked against `residual_target`. The pairs that miss it get up to three
 //! steps of block inverse iteration with a Rayleigh–Ritz step on their span (Bathe, *Finite
 //! Element Procedures*, §11.6), M-orthogonalised against the pairs that meet it, which are
-//! locked; if one still misses, the tolerance is tightened 100× and the iteration goes on. Finally `K − σ_c M` is factored at `σ_c` halfway between the
-//! highest reported eigenvalue and the guard, and its negative pivot count must equal the
-//! number reported.
+//! locked; if one still misses, the tolerance is tightened 100× and the iteration goes on.
+//! Finally `K − σ_c M` is factored at `σ_c` halfway between the highest reported eigenvalue
+//! and the guard, and its negative pivot count must equal the number reported; a count the
+//! caller already knows ([`EigenParams::count_below`]) replaces that factorisation when every
+//! reported eigenvalue lies below its shift and exactly that many were reported.
 //!
 //! **Performance notes** (37k-quad cabinet clamped at the feet, 221,280 DOFs, nnz(L) 65.1 M,
 //! 7.2e10 flop per factorisation; `cargo run --release -p fem --example eigen_bench --
@@ -121,6 +123,9 @@ fn check_params(p: &EigenParams) -> Result<(), EigenError> {
     };
     if p.n_modes == 0 {
         return bad("n_modes", "at least one elastic mode must be requested");
+    }
+    if p.count_below.is_some_and(|(s, _)| !s.is_finite()) {
+        return bad("count_below", "the shift of a known count must be finite");
     }
     if p.block_size == 0 {
         return bad("block_size", "must be at least 1");
@@ -227,28 +232,6 @@ fn sturm_inner(
         });
     }
     Ok(expected)
-}
-
-/// The Sturm check against a count the caller knows: `count` eigenvalues lie below `shift`
-/// (the inertia of a factorisation of `K − shift·M` made elsewhere), and every reported
-/// eigenvalue lies below it, so the check holds exactly when `count` of them were found.
-fn known_count_check(
-    eigenvalues: &[f64],
-    shift: f64,
-    count: usize,
-    info: &mut EigenInfo,
-) -> Result<usize, EigenError> {
-    let found = eigenvalues.iter().filter(|&&l| l < shift).count();
-    info.sturm_count = count;
-    info.sturm_shift = shift;
-    if found != count {
-        return Err(EigenError::MissedModes {
-            expected: count,
-            found,
-            shift,
-        });
-    }
-    Ok(count)
 }
 
 /// Counters and the factor used by the iteration.
@@ -526,8 +509,9 @@ pub fn solve_sparse_with_factor<'s>(
 
 /// Like [`solve_sparse_with_factor`], and runs `work` on the converged, residual-checked modes
 /// **concurrently with the Sturm check's factorisation** (`rayon::join`: on two cores the
-/// check's sequential factorisation and the caller's post-processing overlap). `work`'s result
-/// is returned only if the Sturm check passes; after a failed check the solve is retried (see
+/// check's sequential factorisation and the caller's post-processing overlap; when a known
+/// count settles the check, [`EigenParams::count_below`], `work` simply follows it). `work`'s
+/// result is returned only if the Sturm check passes; after a failed check the solve is retried (see
 /// [`solve_sparse_with_symbolic`]) and `work` runs again on the new modes. The solution's
 /// `info` seen by `work` lacks the Sturm check's factorisation and count.
 ///
@@ -971,25 +955,28 @@ where
                     info,
                 };
                 let mut sturm_info = EigenInfo::default();
-                // a count the caller already knows settles the check when it covers every
-                // reported eigenvalue; else K − σ_c M is factored (beside `work`)
-                let known = params
-                    .count_below
-                    .filter(|&(s, _)| sol.eigenvalues.iter().all(|&l| l < s));
-                let check = |info: &mut EigenInfo| match known {
-                    Some((s, count)) => known_count_check(&sol.eigenvalues, s, count, info),
-                    None => sturm_inner(sym, k, m, &sol.eigenvalues, sigma_c, params, info),
-                };
-                let (check, extra) = match work {
-                    Some(f) if known.is_none() => {
-                        rayon::join(|| check(&mut sturm_info), || Some(f(&sol)))
+                // A count the caller already knows settles the check when every reported
+                // eigenvalue lies below its shift and that many were found: then none below
+                // the highest reported one was missed. Any other case (fewer found: missed,
+                // or merely not asked for) is decided by factoring K − σ_c M, beside `work`.
+                let known = params.count_below.filter(|&(s, c)| {
+                    sol.eigenvalues.iter().all(|&l| l < s) && sol.eigenvalues.len() == c
+                });
+                let (check, extra) = match known {
+                    Some((s, count)) => {
+                        sturm_info.sturm_count = count;
+                        sturm_info.sturm_shift = s;
+                        (Ok(count), work.map(|f| f(&sol)))
                     }
-                    Some(f) => {
-                        let c = check(&mut sturm_info);
-                        let r = c.is_ok().then(|| f(&sol));
-                        (c, r)
+                    None => {
+                        let check = |info: &mut EigenInfo| {
+                            sturm_inner(sym, k, m, &sol.eigenvalues, sigma_c, params, info)
+                        };
+                        match work {
+                            Some(f) => rayon::join(|| check(&mut sturm_info), || Some(f(&sol))),
+                            None => (check(&mut sturm_info), None),
+                        }
                     }
-                    None => (check(&mut sturm_info), None),
                 };
                 sol.info.factorizations += sturm_info.factorizations;
                 sol.info.factorization_time += sturm_info.factorization_time;

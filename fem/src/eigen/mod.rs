@@ -6,7 +6,8 @@
 //!   reorthogonalisation and thick (Krylov–Schur) restarts, over faer's supernodal sparse
 //!   Cholesky of `K − σM` (see [`factor`](ShiftedSymbolic)). After convergence a **Sturm
 //!   sequence check** factors `K − σ_c M` just above the highest reported eigenvalue and demands
-//!   that the number of negative pivots equals the number of reported eigenvalues.
+//!   that the number of negative pivots equals the number of reported eigenvalues (or takes a
+//!   count the caller knows from its own factorisation, [`EigenParams::count_below`]).
 //! * [`solve_dense`]: the reference for small models (Cholesky `M = LLᵀ`, `C = L⁻¹ K L⁻ᵀ`,
 //!   faer's `self_adjoint_eigen`, `φ = L⁻ᵀ y`).
 //! * [`participation`]: participation factors `Γ = Φᵀ M R` and effective masses `Γ²`.
@@ -221,8 +222,9 @@ pub struct EigenParams {
     pub seed: u64,
     /// `Some((s, c))`: `K − sM` is known to have `c` negative pivots, from a factorisation the
     /// caller has already made (`fem reduce --cutoff` counts the modes below its cutoff this
-    /// way). When every reported eigenvalue lies below `s`, the Sturm check compares with `c`
-    /// instead of factoring `K − σ_c M` again. Default `None`.
+    /// way). When every reported eigenvalue lies below `s` and `c` of them were reported, that
+    /// is the Sturm check and `K − σ_c M` is not factored; otherwise (fewer reported: missed, or
+    /// not asked for) the factored check decides. `s` must be finite. Default `None`.
     pub count_below: Option<(f64, usize)>,
 }
 
@@ -265,9 +267,10 @@ pub struct EigenInfo {
     pub matvecs: usize,
     /// Shifts used for the iteration, in order.
     pub shifts: Vec<f64>,
-    /// Negative pivots of `K − σ_c M` (eigenvalues below σ_c).
+    /// Negative pivots of `K − σ_c M` (eigenvalues below σ_c), or the count of
+    /// [`EigenParams::count_below`] when that settled the check.
     pub sturm_count: usize,
-    /// The check shift σ_c (rad²/s²).
+    /// The check shift σ_c (rad²/s²), or the shift of [`EigenParams::count_below`].
     pub sturm_shift: f64,
     /// Restarts from scratch after a failed Sturm check (see
     /// [`solve_sparse_with_symbolic`]); the counters and times include the failed attempts.

@@ -36,7 +36,7 @@
 //! properties, which need no modes, are built concurrently with the whole eigen-solution.
 //! With a cutoff frequency ([`ModeSelection::Cutoff`]) the factorisation at the cutoff that
 //! counts the modes below it is the Sturm check too ([`EigenParams::count_below`]): when all
-//! the modes found lie below the cutoff, none is factored at the end (on the 37k cabinet with
+//! the modes found lie below the cutoff and all of them were found, none is factored at the end (on the 37k cabinet with
 //! a 90 Hz cutoff, 14 modes: 7.3–8.3 → 6.9–7.3 s, two interleaved pairs).
 
 use std::time::Instant;
@@ -336,7 +336,10 @@ where
     // their sorted order: the blocks are cut out in place, without a triplet sort. When K and M
     // share their pattern (no point mass off it), M_ii's values go on K_ii's pattern.
     let (ks, ms) = (sys.k.symbolic(), sys.m.symbolic());
-    let shared = ks.col_ptr() == ms.col_ptr() && ks.row_idx() == ms.row_idx();
+    let shared = ks.col_ptr() == ms.col_ptr()
+        && ks.row_idx() == ms.row_idx()
+        && ks.col_nnz().is_none()
+        && ms.col_nnz().is_none();
     let split = |a: &SparseColMat<usize, f64>, kib: Option<&mut Mat<f64>>, pattern: bool| {
         let s = a.symbolic();
         let mut kib = kib;
