@@ -334,8 +334,7 @@ impl Assembler {
         model: &ShellModel,
         mass: MassKind,
     ) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
-        self.check_maps();
-        let (k, m) = self.fill(model, true, Some(mass));
+        let (k, m) = self.assemble_pair_values(model, mass);
         let (sk, sm) = rayon::join(|| self.symbolic.clone(), || self.symbolic.clone());
         (SparseColMat::new(sk, k), SparseColMat::new(sm, m))
     }

@@ -174,8 +174,8 @@ pub fn assemble_system_analysed(
 }
 
 /// As [`assemble_system_analysed`], and the assembler's pattern and scatter maps freed
-/// ([`Assembler::release_maps`]; K and M keep their shared copy of the pattern) for a run that assembles
-/// nothing more, such as `fem modal`: 93 MB less on the 37k cabinet, 4 % of its peak.
+/// ([`Assembler::release_maps`]; K and M keep their shared copy of the pattern) for a run that
+/// assembles nothing more, such as `fem modal`: 93 MB less on the 37k cabinet.
 ///
 /// # Errors
 /// As [`assemble_system_analysed`].

@@ -511,8 +511,8 @@ pub fn solve_sparse_with_factor<'s>(
 /// **concurrently with the Sturm check's factorisation** (`rayon::join`: on two cores the
 /// check's sequential factorisation and the caller's post-processing overlap; when a known
 /// count settles the check, [`EigenParams::count_below`], `work` simply follows it). `work`'s
-/// result is returned only if the Sturm check passes; after a failed check the solve is retried (see
-/// [`solve_sparse_with_symbolic`]) and `work` runs again on the new modes. The solution's
+/// result is returned only if the Sturm check passes; after a failed check the solve is
+/// retried (see [`solve_sparse_with_symbolic`]) and `work` runs again on the new modes. The solution's
 /// `info` seen by `work` lacks the Sturm check's factorisation and count.
 ///
 /// # Errors

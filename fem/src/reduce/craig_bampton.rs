@@ -35,9 +35,10 @@
 //! ([`craig_bampton_with`]); in [`reduce`] the elements' stress operators and the mass
 //! properties, which need no modes, are built concurrently with the whole eigen-solution.
 //! With a cutoff frequency ([`ModeSelection::Cutoff`]) the factorisation at the cutoff that
-//! counts the modes below it is the Sturm check too ([`EigenParams::count_below`]): when all
-//! the modes found lie below the cutoff and all of them were found, none is factored at the end (on the 37k cabinet with
-//! a 90 Hz cutoff, 14 modes: 7.3–8.3 → 6.9–7.3 s, two interleaved pairs).
+//! counts the modes below it is the Sturm check too ([`EigenParams::count_below`]): when the
+//! modes found all lie below the cutoff and all of them were found, none is factored at the
+//! end (on the 37k cabinet with a 90 Hz cutoff, 14 modes: 7.3–8.3 → 6.9–7.3 s, two
+//! interleaved pairs).
 
 use std::time::Instant;
 
