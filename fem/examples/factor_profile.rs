@@ -21,7 +21,9 @@
 //!   factorisation of its panel and one dense update `U = L₂₁L₂₁ᵀ`, scattered at once into the
 //!   ancestors' panels (relative indices by a merge of the two patterns, runs of consecutive
 //!   rows as slice subtractions), against faer's left-looking one (one product per descendant
-//!   and ancestor pair) on the same matrix, faer's value layout, with the largest difference.
+//!   and ancestor pair) on the same matrix, faer's value layout, with the largest difference;
+//! - the rates of faer's lower-triangular product `U = L₂₁L₂₁ᵀ` and of its plain GEMM on
+//!   update shapes `p × p × nc` like those of the largest supernodes (best of five, one core).
 use std::time::Instant;
 
 use fem::constraint::Fix;
@@ -150,6 +152,61 @@ fn main() {
         total / t_rl * 1e-9,
         worst
     );
+    update_kernels();
+}
+
+/// faer's lower-triangular product and plain GEMM on update shapes `p × p × nc`.
+fn update_kernels() {
+    println!("update kernels, one core (GFLOP/s of the lower triangle's p²·nc flops):");
+    for (p, nc) in [
+        (300usize, 100usize),
+        (600, 150),
+        (1000, 300),
+        (1500, 400),
+        (2500, 700),
+    ] {
+        let l = Mat::<f64>::from_fn(p, nc, |i, j| ((i * 7 + j * 3) % 11) as f64 * 0.01);
+        let mut u = Mat::<f64>::zeros(p, p);
+        let mut best = |f: &mut dyn FnMut(MatMut<'_, f64>)| {
+            (0..5)
+                .map(|_| {
+                    let t = Instant::now();
+                    f(u.as_mut());
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let triangular = best(&mut |u| {
+            fem::faer::linalg::matmul::triangular::matmul(
+                u,
+                BlockStructure::TriangularLower,
+                Accum::Replace,
+                l.as_ref(),
+                BlockStructure::Rectangular,
+                l.transpose(),
+                BlockStructure::Rectangular,
+                1.0,
+                Par::Seq,
+            )
+        });
+        let full = best(&mut |u| {
+            fem::faer::linalg::matmul::matmul(
+                u,
+                Accum::Replace,
+                l.as_ref(),
+                l.transpose(),
+                1.0,
+                Par::Seq,
+            )
+        });
+        let useful = (p * p * nc) as f64 * 1e-9;
+        println!(
+            "  p {p:5}, nc {nc:4}: triangular {:.1}, plain GEMM {:.1} ({:.1} on the whole square)",
+            useful / triangular,
+            useful / full,
+            2.0 * useful / full
+        );
+    }
 }
 
 /// Width, pattern length and flops `nc³/3 + p·nc² + p²·nc` of supernode `sn`.
