@@ -271,7 +271,7 @@ fn distribution(s: &SymbolicSupernodalCholesky<usize>) {
 }
 
 fn dense_floor(s: &SymbolicSupernodalCholesky<usize>, min_width: usize) {
-    use fem::faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+    use fem::faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch;
     let (mut t_chol, mut t_trsm, mut t_upd) = (0.0, 0.0, 0.0);
     let mut nodes = 0;
     for sn in 0..s.n_supernodes() {
@@ -281,52 +281,25 @@ fn dense_floor(s: &SymbolicSupernodalCholesky<usize>, min_width: usize) {
         }
         nodes += 1;
         let f = nc + p;
-        // a diagonally dominant front: the kernels' speed does not depend on the values
-        let mut a = Mat::<f64>::from_fn(f, f, |i, j| {
+        // a diagonally dominant panel: the kernels' speed does not depend on the values
+        let mut panel = Mat::<f64>::from_fn(f, nc, |i, j| {
             if i == j {
                 2.0 * f as f64
             } else {
                 ((i * 7 + j * 3) % 11) as f64 * 0.01
             }
         });
+        let mut u = Mat::<f64>::zeros(p, p);
         let mut mem = MemBuffer::new(cholesky_in_place_scratch::<f64>(
             nc,
             Par::Seq,
             Default::default(),
         ));
-        let t = Instant::now();
-        cholesky_in_place(
-            a.as_mut().submatrix_mut(0, 0, nc, nc),
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .expect("diagonally dominant");
-        t_chol += t.elapsed().as_secs_f64();
-        let (top, bottom) = a.as_mut().split_at_row_mut(nc);
-        let l11 = top.into_const().submatrix(0, 0, nc, nc);
-        let (mut l21, a22) = bottom.split_at_col_mut(nc);
-        let t = Instant::now();
-        fem::faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-            l11,
-            l21.rb_mut().transpose_mut(),
-            Par::Seq,
-        );
-        t_trsm += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        fem::faer::linalg::matmul::triangular::matmul(
-            a22,
-            BlockStructure::TriangularLower,
-            Accum::Add,
-            l21.as_ref(),
-            BlockStructure::Rectangular,
-            l21.as_ref().transpose(),
-            BlockStructure::Rectangular,
-            -1.0,
-            Par::Seq,
-        );
-        t_upd += t.elapsed().as_secs_f64();
+        let [a, b, c] =
+            partial_llt(panel.as_mut(), u.as_mut(), &mut mem).expect("diagonally dominant");
+        t_chol += a;
+        t_trsm += b;
+        t_upd += c;
     }
     let fl = flops(s, min_width);
     let total = t_chol + t_trsm + t_upd;
@@ -337,6 +310,55 @@ fn dense_floor(s: &SymbolicSupernodalCholesky<usize>, min_width: usize) {
     );
 }
 
+/// The dense step of one supernode: `LLᵀ` of the panel's top `nc × nc` block, the panel
+/// below it solved to `L₂₁` in place, and the update `U = L₂₁L₂₁ᵀ` (lower triangle) written to
+/// `u` (`p × p`, `p` the panel's rows below the block). Returns the three kernels' times (s),
+/// or `None` at a non-positive pivot.
+fn partial_llt(
+    panel: MatMut<'_, f64>,
+    u: MatMut<'_, f64>,
+    mem: &mut MemBuffer,
+) -> Option<[f64; 3]> {
+    use fem::faer::linalg::cholesky::llt::factor::cholesky_in_place;
+    let nc = panel.ncols();
+    let (mut l11, mut l21) = panel.split_at_row_mut(nc);
+    let t = Instant::now();
+    cholesky_in_place(
+        l11.rb_mut(),
+        Default::default(),
+        Par::Seq,
+        MemStack::new(mem),
+        Default::default(),
+    )
+    .ok()?;
+    let t_chol = t.elapsed().as_secs_f64();
+    if l21.nrows() == 0 {
+        return Some([t_chol, 0.0, 0.0]);
+    }
+    let t = Instant::now();
+    fem::faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+        l11.into_const(),
+        l21.rb_mut().transpose_mut(),
+        Par::Seq,
+    );
+    let t_trsm = t.elapsed().as_secs_f64();
+    // the whole update at once (column blocks through faer's plain product below a
+    // triangular diagonal block were slower here: 64, 128 and 256 columns tried)
+    let t = Instant::now();
+    fem::faer::linalg::matmul::triangular::matmul(
+        u,
+        BlockStructure::TriangularLower,
+        Accum::Replace,
+        l21.as_ref(),
+        BlockStructure::Rectangular,
+        l21.as_ref().transpose(),
+        BlockStructure::Rectangular,
+        1.0,
+        Par::Seq,
+    );
+    Some([t_chol, t_trsm, t.elapsed().as_secs_f64()])
+}
+
 /// Right-looking supernodal `LLᵀ` of `a` (lower triangle, in the symbolic's order) into `values`
 /// (faer's layout, zero on entry). Returns the time split.
 fn right_looking(
@@ -344,7 +366,7 @@ fn right_looking(
     a: SparseColMatRef<'_, usize, f64>,
     values: &mut [f64],
 ) -> String {
-    use fem::faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+    use fem::faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch;
     let n = s.nrows();
     let nsn = s.n_supernodes();
     let (begin, end) = (s.supernode_begin(), s.supernode_end());
@@ -396,39 +418,13 @@ fn right_looking(
         }
         let t1 = Instant::now();
         t_asm += (t1 - t0).as_secs_f64();
-        let f = MatMut::from_column_major_slice_mut(blk, nr, nc);
-        let (mut l11, mut l21) = f.split_at_row_mut(nc);
-        cholesky_in_place(
-            l11.rb_mut(),
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .expect("K is positive definite");
+        let panel = MatMut::from_column_major_slice_mut(blk, nr, nc);
+        let u = MatMut::from_column_major_slice_mut(&mut ubuf[..p * p], p, p);
+        partial_llt(panel, u, &mut mem).expect("K is positive definite");
         if p == 0 {
             t_dense += t1.elapsed().as_secs_f64();
             continue;
         }
-        fem::faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-            l11.into_const(),
-            l21.rb_mut().transpose_mut(),
-            Par::Seq,
-        );
-        // the whole update at once (column blocks through faer's plain product below a
-        // triangular diagonal block were slower here: 64, 128 and 256 columns tried)
-        let u = MatMut::from_column_major_slice_mut(&mut ubuf[..p * p], p, p);
-        fem::faer::linalg::matmul::triangular::matmul(
-            u,
-            BlockStructure::TriangularLower,
-            Accum::Replace,
-            l21.as_ref(),
-            BlockStructure::Rectangular,
-            l21.as_ref().transpose(),
-            BlockStructure::Rectangular,
-            1.0,
-            Par::Seq,
-        );
         let t2 = Instant::now();
         t_dense += (t2 - t1).as_secs_f64();
         // scatter U into the ancestors, one target supernode at a time

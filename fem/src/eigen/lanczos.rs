@@ -512,8 +512,8 @@ pub fn solve_sparse_with_factor<'s>(
 /// check's sequential factorisation and the caller's post-processing overlap; when a known
 /// count settles the check, [`EigenParams::count_below`], `work` simply follows it). `work`'s
 /// result is returned only if the Sturm check passes; after a failed check the solve is
-/// retried (see [`solve_sparse_with_symbolic`]) and `work` runs again on the new modes. The solution's
-/// `info` seen by `work` lacks the Sturm check's factorisation and count.
+/// retried (see [`solve_sparse_with_symbolic`]) and `work` runs again on the new modes. The
+/// solution's `info` seen by `work` lacks the Sturm check's factorisation and count.
 ///
 /// # Errors
 /// As [`solve_sparse_with_factor`].
