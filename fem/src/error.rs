@@ -29,8 +29,13 @@ pub enum FemError {
         source: ElementError,
     },
     /// The mesh has no shell elements.
-    #[error("the mesh has no triangles or quadrilaterals, so there is no shell to analyse")]
-    NoShellElements,
+    #[error(
+        "the mesh has no triangles or quadrilaterals, so there is no shell to analyse{skipped}"
+    )]
+    NoShellElements {
+        /// What the mesh holds instead (the skipped element types), or empty.
+        skipped: String,
+    },
     /// The model is singular at a DOF: a mechanism, or a rigid-body motion of a model that
     /// was meant to be supported.
     #[error("the stiffness is singular at node {node} {dof}: {hint}")]

@@ -127,7 +127,17 @@ impl ShellModelBuilder {
         let mesh = self.mesh;
         let shell_idx: Vec<u32> = mesh.shell_elements().map(|(i, _)| i as u32).collect();
         if shell_idx.is_empty() {
-            return Err(FemError::NoShellElements);
+            let skipped = if mesh.skipped.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; it has {}, which drumvib does not read (it models 3- and 4-node shells, \
+                     second-order ones on their corner nodes, lines and points): mesh the \
+                     surfaces with triangles or quadrangles",
+                    mesh.skipped_description()
+                )
+            };
+            return Err(FemError::NoShellElements { skipped });
         }
         self.default
             .validate()

@@ -372,3 +372,73 @@ fn bad_models_are_refused_with_the_node_or_group() {
     // An unknown DOF name.
     assert!(Fix::parse("x0:uw").unwrap_err().to_string().contains("uw"));
 }
+
+/// The MSH 4.1 ASCII `$Elements` section of `text` rewritten as first order: every block of
+/// 3-node lines, 6-node triangles, 9- or 8-node quadrangles becomes a block of 2-node lines,
+/// 3-node triangles or 4-node quadrangles on the first nodes of each element (Gmsh lists the
+/// corners first). Independent of the reader's own corner-node path.
+fn first_order_msh41(text: &str) -> String {
+    let (head, rest) = text.split_once("$Elements\n").expect("$Elements");
+    let (body, tail) = rest.split_once("$EndElements").expect("$EndElements");
+    let mut lines = body.lines();
+    let mut out = format!("{head}$Elements\n{}\n", lines.next().unwrap());
+    while let Some(block) = lines.next() {
+        let f: Vec<&str> = block.split_whitespace().collect();
+        let (t, n): (i32, usize) = (f[2].parse().unwrap(), f[3].parse().unwrap());
+        let (t1, keep) = match t {
+            8 => (1, 2),
+            9 => (2, 3),
+            10 | 16 => (3, 4),
+            _ => (t, usize::MAX),
+        };
+        out += &format!("{} {} {t1} {n}\n", f[0], f[1]);
+        for _ in 0..n {
+            let e: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
+            let k = e.len().min(keep.saturating_add(1));
+            out += &e[..k].join(" ");
+            out += "\n";
+        }
+    }
+    format!("{out}$EndElements{tail}")
+}
+
+/// A second-order Gmsh mesh (6-node triangles, 9-node quadrangles, 3-node lines on the
+/// clamped edge) runs through the corner nodes: the mid-side nodes get no DOFs, the clamp on a
+/// group of 3-node lines holds its corner nodes, and the frequencies equal those of the same
+/// mesh written as first order to the last digits.
+#[test]
+fn second_order_mesh_runs_on_its_corner_nodes() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/msh/plate_o2_v41_ascii.msh"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let linear = first_order_msh41(&text);
+    let run = |src: &str| {
+        let (mesh, _) = fem::io::msh::parse_msh(src.as_bytes(), "plate_o2.msh").unwrap();
+        let corners = mesh.corner_only.values().sum::<usize>();
+        let model = ShellModelBuilder::new(mesh, nafems_section())
+            .build()
+            .unwrap();
+        let r = modal(
+            &model,
+            &ModalOptions {
+                n_modes: 6,
+                fixes: vec![Fix::parse("clamped").unwrap()],
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        (corners, r)
+    };
+    let (c2, r2) = run(&text);
+    let (c1, r1) = run(&linear);
+    assert_eq!((c2, c1), (15 + 93 + 22, 0));
+    assert_eq!(r2.n_rigid, 0);
+    assert_eq!(r2.n_free, r1.n_free);
+    for (a, b) in r2.modes.iter().zip(&r1.modes) {
+        let rel = (a.frequency_hz - b.frequency_hz).abs() / b.frequency_hz;
+        assert!(rel < 1e-12, "{} vs {} Hz", a.frequency_hz, b.frequency_hz);
+        assert!(a.relative_residual < 1e-8);
+    }
+}

@@ -50,20 +50,32 @@ fn check_against_expected(file: &Path, mesh: &Mesh, v: &Value) {
     // repeats an element once per physical group), skipped ones as records.
     let counts = mesh.counts();
     let mut read_by_type: BTreeMap<i32, usize> = BTreeMap::new();
+    // second-order elements are read as their first-order kind (on their corner nodes) and
+    // counted by their own type in `corner_only`
+    let second = |k: ElementKind| -> usize {
+        mesh.corner_only
+            .iter()
+            .filter(|&(&t, _)| ElementKind::from_gmsh_type_corners(t) == Some(k))
+            .map(|(_, &n)| n)
+            .sum()
+    };
     for (k, n) in [
-        (15, counts.points),
-        (1, counts.lines),
-        (2, counts.triangles),
-        (3, counts.quads),
+        (ElementKind::Point, counts.points),
+        (ElementKind::Line, counts.lines),
+        (ElementKind::Triangle, counts.triangles),
+        (ElementKind::Quad, counts.quads),
     ] {
+        let n = n - second(k);
         if n > 0 {
-            read_by_type.insert(k, n);
+            read_by_type.insert(k.gmsh_type(), n);
         }
     }
+    read_by_type.extend(mesh.corner_only.iter().map(|(&t, &n)| (t, n)));
     for (t, n) in v["elements_by_type"].as_object().unwrap() {
         let t: i32 = t.parse().unwrap();
         let n = n.as_u64().unwrap() as usize;
-        match ElementKind::from_gmsh_type(t) {
+        let read_as = ElementKind::from_gmsh_type(t).or(ElementKind::from_gmsh_type_corners(t));
+        match read_as {
             Some(_) if is_v22 => {
                 let got = read_by_type.get(&t).copied().unwrap_or(0);
                 assert!(
@@ -101,13 +113,15 @@ fn check_against_expected(file: &Path, mesh: &Mesh, v: &Value) {
             g["name"].as_str(),
             "{ctx}: name of {dim}/{tag}"
         );
-        // Elements of other types (tets, second-order) are skipped, so compare elements
-        // only where every element of the group is of a read type.
-        let skipped_any = v["elements_by_type"]
-            .as_object()
-            .unwrap()
-            .keys()
-            .any(|t| ElementKind::from_gmsh_type(t.parse().unwrap()).is_none());
+        // Elements of other types (tets, third-order) are skipped, so compare elements
+        // only where every element of the group is of a read type; second-order elements
+        // keep only their corner nodes, so their groups have fewer nodes than Gmsh counts.
+        let read = |t: i32| {
+            ElementKind::from_gmsh_type(t).is_some()
+                || ElementKind::from_gmsh_type_corners(t).is_some()
+        };
+        let types = v["elements_by_type"].as_object().unwrap();
+        let skipped_any = types.keys().any(|t| !read(t.parse().unwrap()));
         if !skipped_any {
             assert_eq!(
                 ours.elements.len() as u64,
@@ -115,12 +129,22 @@ fn check_against_expected(file: &Path, mesh: &Mesh, v: &Value) {
                 "{ctx}: elements of group {:?}",
                 ours.name
             );
-            assert_eq!(
-                ours.nodes.len() as u64,
-                g["num_nodes"].as_u64().unwrap(),
-                "{ctx}: nodes of group {:?}",
-                ours.name
-            );
+            let theirs = g["num_nodes"].as_u64().unwrap();
+            if mesh.corner_only.is_empty() {
+                assert_eq!(
+                    ours.nodes.len() as u64,
+                    theirs,
+                    "{ctx}: nodes of group {:?}",
+                    ours.name
+                );
+            } else {
+                assert!(
+                    (ours.nodes.len() as u64) < theirs || g["dim"].as_u64() == Some(0),
+                    "{ctx}: corner nodes of group {:?}: {} of {theirs}",
+                    ours.name,
+                    ours.nodes.len()
+                );
+            }
         }
     }
     // Point groups: the node tag and its coordinates.
@@ -166,7 +190,7 @@ fn check_against_expected(file: &Path, mesh: &Mesh, v: &Value) {
         .as_object()
         .unwrap()
         .keys()
-        .any(|t| matches!(t.parse::<i32>().unwrap(), 9 | 10 | 16 | 20..=25));
+        .any(|t| matches!(t.parse::<i32>().unwrap(), 20..=25));
     if !skipped_2d {
         let ours = mesh.shell_area();
         assert!(
@@ -507,12 +531,55 @@ fn unknown_sections_and_element_types_are_skipped_and_counted() {
         )
         .replace(
             "$Elements\n3 4 1 4\n",
-            "$Elements\n4 5 1 9\n2 1 9 1\n9 50 20 10 40 60 30\n",
+            "$Elements\n4 5 1 9\n2 1 21 1\n9 50 20 10 40 60 30 50 20 10 40\n",
         )
         + "$NodeData\n1\n\"u\"\n$EndNodeData\n";
     let (m, _) = parse_msh(text.as_bytes(), "p.msh").unwrap();
-    assert_eq!(m.skipped.get(&9), Some(&1));
+    assert_eq!(m.skipped.get(&21), Some(&1));
     assert_eq!(m.elements.len(), 4);
+    assert!(m.corner_only.is_empty());
+    assert_eq!(
+        m.skipped_description(),
+        "1 10-node triangles (Gmsh type 21)"
+    );
+}
+
+#[test]
+fn second_order_elements_are_read_on_their_corner_nodes() {
+    // a 6-node triangle (type 9) and an 8-node quadrangle (type 16): Gmsh lists the corner
+    // nodes first, the mid-side nodes after them
+    let text = PLATE41.replace(
+        "$Elements\n3 4 1 4\n",
+        "$Elements\n5 6 1 11\n2 1 9 1\n9 50 20 10 40 60 30\n2 1 16 1\n11 50 20 10 40 60 30 50 20\n",
+    );
+    let (m, _) = parse_msh(text.as_bytes(), "p.msh").unwrap();
+    assert_eq!(m.elements.len(), 6);
+    assert_eq!(m.corner_only.get(&9), Some(&1));
+    assert_eq!(m.corner_only.get(&16), Some(&1));
+    assert!(m.skipped.is_empty());
+    let tri = m.elements.iter().find(|e| e.tag == 9).unwrap();
+    let quad = m.elements.iter().find(|e| e.tag == 11).unwrap();
+    assert_eq!(tri.kind, ElementKind::Triangle);
+    assert_eq!(quad.kind, ElementKind::Quad);
+    let tags = |e: &fem::mesh::Element| -> Vec<u64> {
+        e.node_indices()
+            .iter()
+            .map(|&i| m.node_tags[i as usize])
+            .collect()
+    };
+    assert_eq!(tags(tri), [50, 20, 10]);
+    assert_eq!(tags(quad), [50, 20, 10, 40]);
+    let s = fem::mesh::MeshSummary::of(&m);
+    let of = |t: i32| s.element_types.iter().find(|c| c.gmsh_type == t).unwrap();
+    assert!(of(9).read && of(9).corner_nodes_only && of(9).count == 1);
+    assert!(!of(3).corner_nodes_only && of(3).count == 2);
+    // a mid-side node tag must still exist
+    let bad = PLATE41.replace(
+        "$Elements\n3 4 1 4\n",
+        "$Elements\n4 5 1 9\n2 1 9 1\n9 50 20 10 40 60 99\n",
+    );
+    let e = parse_msh(bad.as_bytes(), "p.msh").unwrap_err().to_string();
+    assert!(e.contains("99"), "{e}");
 }
 
 /// Byte builder for hand-made binary files in either byte order.

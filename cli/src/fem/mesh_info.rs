@@ -55,6 +55,11 @@ fn render_into(
     writeln!(o, "elements  {} read", s.elements)?;
     for t in &s.element_types {
         match t.name {
+            Some(n) if t.corner_nodes_only => writeln!(
+                o,
+                "  type {:>3} {:<9} {:>9}  (second order: read on its corner nodes, the others get no DOFs)",
+                t.gmsh_type, n, t.count
+            )?,
             Some(n) => writeln!(o, "  type {:>3} {:<9} {:>9}", t.gmsh_type, n, t.count)?,
             None => writeln!(
                 o,

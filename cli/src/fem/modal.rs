@@ -80,6 +80,19 @@ pub struct Setup {
 pub fn setup(a: &ModelArgs) -> anyhow::Result<Setup> {
     let (mesh, _format) = read_msh(&a.mesh)?;
     let mut notes = Vec::new();
+    if !mesh.corner_only.is_empty() {
+        notes.push(format!(
+            "{} read on their corner nodes: the shell is the flat 3- and 4-node element \
+             (Shell63-style), so mid-side and centre nodes get no DOFs",
+            mesh.corner_only_description()
+        ));
+    }
+    if !mesh.skipped.is_empty() {
+        notes.push(format!(
+            "{} skipped: drumvib models shells, lines and points only",
+            mesh.skipped_description()
+        ));
+    }
     let cli_sections = a.thickness.is_some() || !a.section.is_empty();
     let side_path = sidecar::path_for(&a.mesh);
     let side = if !cli_sections && side_path.exists() {

@@ -56,6 +56,21 @@ impl ElementKind {
         }
     }
 
+    /// The kind a second-order Gmsh element is read as, on its corner nodes: the 3-node line
+    /// (type 8), the 6-node triangle (9), the 9- and 8-node quadrangles (10, 16). Gmsh lists a
+    /// high-order element's corner nodes first (Gmsh reference manual, "Node ordering"), so the
+    /// first [`Self::node_count`] node tags are the element's vertices; the others (mid-side and
+    /// centre nodes) get no DOFs. This is what a 4-node shell (ANSYS Shell63) does with
+    /// mid-side nodes: it ignores them.
+    pub fn from_gmsh_type_corners(t: i32) -> Option<Self> {
+        match t {
+            8 => Some(ElementKind::Line),
+            9 => Some(ElementKind::Triangle),
+            10 | 16 => Some(ElementKind::Quad),
+            _ => None,
+        }
+    }
+
     /// Number of nodes.
     pub fn node_count(self) -> usize {
         match self {
@@ -161,8 +176,19 @@ pub struct Mesh {
     pub physical_names: BTreeMap<(u8, i32), String>,
     /// Elements of other Gmsh types that were skipped: type number -> count.
     pub skipped: BTreeMap<i32, usize>,
+    /// Second-order elements read on their corner nodes
+    /// ([`ElementKind::from_gmsh_type_corners`]): Gmsh type number -> count.
+    pub corner_only: BTreeMap<i32, usize>,
     /// Physical groups, sorted by (dim, tag). Built by [`Mesh::resolve_groups`].
     pub groups: Vec<Group>,
+}
+
+fn describe_types(types: &BTreeMap<i32, usize>) -> String {
+    types
+        .iter()
+        .map(|(&t, &n)| format!("{n} {} (Gmsh type {t})", crate::io::msh::gmsh_type_name(t)))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Why a group could not be found.
@@ -201,6 +227,16 @@ pub struct ElementCounts {
 }
 
 impl Mesh {
+    /// The skipped element types for messages: `"48 4-node tetrahedra (Gmsh type 4), …"`.
+    pub fn skipped_description(&self) -> String {
+        describe_types(&self.skipped)
+    }
+
+    /// The second-order types read on their corner nodes, as [`Self::skipped_description`].
+    pub fn corner_only_description(&self) -> String {
+        describe_types(&self.corner_only)
+    }
+
     /// Dense index of a node tag, if present. Linear in the worst case only when tags are
     /// not sorted; builds no table (use [`Mesh::tag_index`] for many look-ups).
     pub fn node_index(&self, tag: u64) -> Option<u32> {

@@ -15,6 +15,8 @@ pub struct TypeCount {
     pub count: usize,
     /// Whether drumvib read them (true) or skipped them (false).
     pub read: bool,
+    /// Second-order elements read on their corner nodes only (their other nodes get no DOFs).
+    pub corner_nodes_only: bool,
 }
 
 /// One physical group in the summary.
@@ -62,19 +64,41 @@ impl MeshSummary {
             (ElementKind::Quad, c.quads),
         ]
         .into_iter()
+        .map(|(k, n)| {
+            // the second-order elements read as this kind are listed under their own type
+            let second: usize = mesh
+                .corner_only
+                .iter()
+                .filter(|&(&t, _)| ElementKind::from_gmsh_type_corners(t) == Some(k))
+                .map(|(_, &c)| c)
+                .sum();
+            (k, n.saturating_sub(second))
+        })
         .filter(|&(_, n)| n > 0)
         .map(|(k, n)| TypeCount {
             gmsh_type: k.gmsh_type(),
             name: Some(k.name()),
             count: n,
             read: true,
+            corner_nodes_only: false,
         })
         .collect();
+        element_types.extend(mesh.corner_only.iter().filter_map(|(&t, &n)| {
+            let k = ElementKind::from_gmsh_type_corners(t)?;
+            Some(TypeCount {
+                gmsh_type: t,
+                name: Some(k.name()),
+                count: n,
+                read: true,
+                corner_nodes_only: true,
+            })
+        }));
         element_types.extend(mesh.skipped.iter().map(|(&t, &n)| TypeCount {
             gmsh_type: t,
             name: None,
             count: n,
             read: false,
+            corner_nodes_only: false,
         }));
         element_types.sort_by_key(|t| t.gmsh_type);
         MeshSummary {

@@ -5,8 +5,11 @@
 //! manual ("MSH file format", sections 10.1 and 10.2.2 of the Gmsh 4 manual). It reads
 //! `$MeshFormat`, `$PhysicalNames`, `$Entities`, `$PartitionedEntities`, `$Nodes` and
 //! `$Elements`, skips every other
-//! section, and keeps element types 1 (line), 2 (triangle), 3 (quad) and 15 (point); other
-//! types are counted in [`Mesh::skipped`](crate::mesh::Mesh::skipped) and never mis-read.
+//! section, and keeps element types 1 (line), 2 (triangle), 3 (quad) and 15 (point). The
+//! second-order lines, triangles and quadrangles (types 8, 9, 10, 16) are read on their corner
+//! nodes as types 1, 2 and 3 and counted in [`Mesh::corner_only`](crate::mesh::Mesh::corner_only);
+//! their other nodes get no DOFs. Other types are counted in
+//! [`Mesh::skipped`](crate::mesh::Mesh::skipped) and never mis-read.
 //! Files compressed with gzip (`.msh.gz`) are decompressed transparently.
 //!
 //! Every malformed input gives an [`MshError`] naming the file, the line (ASCII files) or
@@ -281,6 +284,41 @@ pub fn gmsh_type_node_count(t: i32) -> Option<usize> {
         .binary_search_by_key(&t, |&(k, _)| k)
         .ok()
         .map(|i| TABLE[i].1)
+}
+
+/// A plural name for elements of Gmsh type `t`, for messages: `"9-node quadrangles"`, or
+/// `"elements"` for a type without a name here (the type number goes beside it).
+pub fn gmsh_type_name(t: i32) -> &'static str {
+    match t {
+        1 => "2-node lines",
+        2 => "3-node triangles",
+        3 => "4-node quadrangles",
+        4 => "4-node tetrahedra",
+        5 => "8-node hexahedra",
+        6 => "6-node prisms",
+        7 => "5-node pyramids",
+        8 => "3-node lines",
+        9 => "6-node triangles",
+        10 => "9-node quadrangles",
+        11 => "10-node tetrahedra",
+        12 => "27-node hexahedra",
+        13 => "18-node prisms",
+        14 => "14-node pyramids",
+        15 => "points",
+        16 => "8-node quadrangles",
+        17 => "20-node hexahedra",
+        18 => "15-node prisms",
+        19 => "13-node pyramids",
+        20 => "9-node triangles",
+        21 => "10-node triangles",
+        22 => "12-node triangles",
+        23 => "15-node triangles",
+        26 => "4-node lines",
+        27 => "5-node lines",
+        36 => "16-node quadrangles",
+        37 => "25-node quadrangles",
+        _ => "elements",
+    }
 }
 
 /// Read a Gmsh file (MSH 2.2 or 4.1, ASCII or binary, optionally gzip-compressed).

@@ -160,13 +160,18 @@ pub(crate) fn elements(c: &mut Cursor<'_>, b: &mut Builder) -> Result<(), MshErr
 }
 
 fn add(c: &Cursor<'_>, b: &mut Builder, r: RawElement) -> Result<(), MshError> {
-    let Some(kind) = ElementKind::from_gmsh_type(r.etype) else {
+    let corners = ElementKind::from_gmsh_type_corners(r.etype);
+    let Some(kind) = ElementKind::from_gmsh_type(r.etype).or(corners) else {
         *b.mesh.skipped.entry(r.etype).or_default() += 1;
         return Ok(());
     };
     let mut nodes = [0u32; 4];
     for (j, &t) in r.nodes.iter().enumerate() {
-        nodes[j] = b.node_of(c, r.loc, t, r.tag)?;
+        // every node tag must exist; a second-order element keeps its corners
+        let node = b.node_of(c, r.loc, t, r.tag)?;
+        if let Some(slot) = nodes.get_mut(j) {
+            *slot = node;
+        }
     }
     check_distinct(c, r.loc, r.tag, &nodes[..kind.node_count()])?;
     let physical = r.tags.first().copied().unwrap_or(0);
@@ -185,6 +190,9 @@ fn add(c: &Cursor<'_>, b: &mut Builder, r: RawElement) -> Result<(), MshError> {
         return Ok(());
     }
     b.v2_seen.insert(key, b.v2_elements.len());
+    if corners.is_some() {
+        *b.mesh.corner_only.entry(r.etype).or_default() += 1;
+    }
     let phys = if physical != 0 {
         vec![physical]
     } else {

@@ -213,7 +213,8 @@ pub(crate) fn elements(c: &mut Cursor<'_>, b: &mut Builder) -> Result<(), MshErr
             let etype = int_i32(f, "element type")?;
             let n = f.size("number of elements in the block")?;
             read = read.saturating_add(n);
-            let kind = ElementKind::from_gmsh_type(etype);
+            let corners = ElementKind::from_gmsh_type_corners(etype);
+            let kind = ElementKind::from_gmsh_type(etype).or(corners);
             if let Some(k) = kind
                 && k.dimension() != dim
             {
@@ -255,18 +256,23 @@ pub(crate) fn elements(c: &mut Cursor<'_>, b: &mut Builder) -> Result<(), MshErr
                 let eloc = f.cursor().here();
                 let tag = f.size("element tag")?;
                 let mut nodes = [0u32; 4];
-                let mut used = 0;
-                for _ in 0..nn {
+                for k in 0..nn {
                     let nloc = f.cursor().here();
                     let t = f.size("element node tag")?;
                     if kind.is_some() {
-                        nodes[used] = b.node_of(f.cursor(), nloc, t, tag)?;
-                        used += 1;
+                        // every node tag must exist; a second-order element keeps its corners
+                        let node = b.node_of(f.cursor(), nloc, t, tag)?;
+                        if let Some(slot) = nodes.get_mut(k) {
+                            *slot = node;
+                        }
                     }
                 }
                 match (kind, entity) {
                     (Some(kind), Some(entity)) => {
-                        check_distinct(f.cursor(), eloc, tag, &nodes[..nn])?;
+                        check_distinct(f.cursor(), eloc, tag, &nodes[..kind.node_count()])?;
+                        if corners.is_some() {
+                            *b.mesh.corner_only.entry(etype).or_default() += 1;
+                        }
                         b.mesh.elements.push(Element {
                             tag,
                             kind,
