@@ -84,6 +84,72 @@ pub enum Operator {
 }
 
 impl Assembler {
+    /// The quotient graph of the free DOFs' pattern, from the elements: a vertex per node with
+    /// free DOFs (ascending), holding the free DOFs `start[v]..start[v + 1]`, adjacent to the
+    /// nodes an element shares with it (`adj[ptr[v]..ptr[v + 1]]`, sorted). Every pair of DOFs
+    /// of two such nodes is in the pattern, so this is the graph that
+    /// [`eigen::metis::metis_nested_dissection`](crate::eigen::metis::metis_nested_dissection)
+    /// finds in the pattern (its supervariables), built without reading the pattern;
+    /// [`eigen::metis::metis_nested_dissection_of_graph`](crate::eigen::metis::metis_nested_dissection_of_graph)
+    /// orders it.
+    pub fn free_node_graph(&self, model: &ShellModel) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+        let nn = model.mesh.nodes.len();
+        let lower = lower_node_graph(model);
+        let free_of = |n: usize| {
+            (0..6)
+                .filter(|&d| {
+                    self.dofs
+                        .free
+                        .get(6 * n + d)
+                        .is_some_and(|&f| f != u32::MAX)
+                })
+                .count()
+        };
+        let mut vertex = vec![usize::MAX; nn];
+        let mut start = vec![0usize];
+        for (n, v) in vertex.iter_mut().enumerate() {
+            let c = free_of(n);
+            if c > 0 {
+                *v = start.len() - 1;
+                start.push(start[start.len() - 1] + c);
+            }
+        }
+        let nv = start.len() - 1;
+        // edges (s, t > s) from the lower lists, each once (the node itself is skipped)
+        let edges = |f: &mut dyn FnMut(usize, usize)| {
+            for (a, l) in lower.iter().enumerate() {
+                let s = vertex[a];
+                if s == usize::MAX {
+                    continue;
+                }
+                for &b in &l[1..] {
+                    let t = vertex[b as usize];
+                    if t != usize::MAX {
+                        f(s, t);
+                    }
+                }
+            }
+        };
+        let mut ptr = vec![0usize; nv + 1];
+        edges(&mut |s, t| {
+            ptr[s + 1] += 1;
+            ptr[t + 1] += 1;
+        });
+        for v in 0..nv {
+            ptr[v + 1] += ptr[v];
+        }
+        let mut fill = ptr[..nv].to_vec();
+        let mut adj = vec![0usize; ptr[nv]];
+        // each list receives its smaller neighbours (ascending) before its larger ones
+        edges(&mut |s, t| {
+            adj[fill[t]] = s;
+            fill[t] += 1;
+            adj[fill[s]] = t;
+            fill[s] += 1;
+        });
+        (start, ptr, adj)
+    }
+
     /// Build the DOF numbering and the pattern for `model` with the full DOFs in `fixed`
     /// (length `6 · nodes`) held at zero.
     ///
@@ -118,23 +184,7 @@ impl Assembler {
         let dofs = DofMap { free, full, active };
         let n = dofs.n_free();
 
-        // Node graph (lower: neighbour ≥ node), sorted, the node itself first.
-        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); nn];
-        for k in 0..model.elements.len() {
-            let en = model.element_nodes(k);
-            for &a in en {
-                for &b in en {
-                    if b > a {
-                        adj[a as usize].push(b);
-                    }
-                }
-            }
-        }
-        adj.par_iter_mut().enumerate().for_each(|(n, a)| {
-            a.push(n as u32);
-            a.sort_unstable();
-            a.dedup();
-        });
+        let adj = lower_node_graph(model);
         // Free DOFs of each node before component d: rank[7 n + d], d = 0..=6.
         let mut rank = vec![0u32; 7 * nn];
         for node in 0..nn {
@@ -530,6 +580,28 @@ pub(crate) fn singular_error(
         dof: name,
         hint,
     }
+}
+
+/// Node graph of the model's elements (lower: neighbours ≥ node), each list sorted with the
+/// node itself first.
+fn lower_node_graph(model: &ShellModel) -> Vec<Vec<u32>> {
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); model.mesh.nodes.len()];
+    for k in 0..model.elements.len() {
+        let en = model.element_nodes(k);
+        for &a in en {
+            for &b in en {
+                if b > a {
+                    adj[a as usize].push(b);
+                }
+            }
+        }
+    }
+    adj.par_iter_mut().enumerate().for_each(|(n, a)| {
+        a.push(n as u32);
+        a.sort_unstable();
+        a.dedup();
+    });
+    adj
 }
 
 /// Hands the allocator's free pages back to the operating system (glibc's `malloc_trim`; a

@@ -215,7 +215,13 @@ fn assemble(
         || {
             ordering.map(|o| {
                 let p = assembler.pattern();
-                ShiftedSymbolic::from_patterns(p, p, o)
+                match o {
+                    // METIS on the mesh's node graph: the pattern's supervariables, known here
+                    Ordering::Metis => ShiftedSymbolic::from_patterns_with_node_graph(p, p, || {
+                        assembler.free_node_graph(model)
+                    }),
+                    _ => ShiftedSymbolic::from_patterns(p, p, o),
+                }
             })
         },
     );

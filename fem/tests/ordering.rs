@@ -263,3 +263,37 @@ fn ordering_names_parse_and_unknown_ones_are_refused() {
         "{err}"
     );
 }
+
+/// METIS on the model's node graph (`Assembler::free_node_graph`, no pass over the pattern)
+/// gives the order METIS gives on the supervariables of the assembled pattern, to the last
+/// index: the 2k and 10k cabinets free, with the feet clamped (nodes without free DOFs leave
+/// the graph) and with only some DOFs of a group held (lighter vertices).
+#[test]
+fn metis_on_the_node_graph_equals_metis_on_the_pattern() {
+    use fem::assembly::Assembler;
+    use fem::constraint::{Fix, fixed_dofs};
+    use fem::eigen::metis::{metis_nested_dissection, metis_nested_dissection_of_graph};
+    for name in ["cabinet_2k.msh", "cabinet_10k.msh"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../meshes/{name}"));
+        let (mesh, _) = parse_msh(&std::fs::read(&path).unwrap(), name).unwrap();
+        let model =
+            ShellModelBuilder::new(mesh, ShellSection::new(0.7e-3, Material::steel_reference()))
+                .build()
+                .unwrap();
+        for fixes in [vec![], vec!["feet"], vec!["feet", "front:uz,rx"]] {
+            let fixes: Vec<Fix> = fixes.iter().map(|f| Fix::parse(f).unwrap()).collect();
+            let fixed = fixed_dofs(&model.mesh, &fixes).unwrap();
+            let asm = Assembler::new(&model, &fixed).unwrap();
+            let (start, ptr, adj) = asm.free_node_graph(&model);
+            assert_eq!(*start.last().unwrap(), asm.n(), "{name} {fixes:?}");
+            let from_graph = metis_nested_dissection_of_graph(&start, &ptr, adj).unwrap();
+            let from_pattern = metis_nested_dissection(asm.pattern()).unwrap();
+            assert_eq!(from_graph, from_pattern, "{name} {fixes:?}");
+        }
+    }
+    // a malformed graph is refused, not handed to METIS
+    let bad = metis_nested_dissection_of_graph(&[0, 6, 12], &[0, 1, 1], vec![1]);
+    assert!(bad.unwrap_err().to_string().contains("not symmetric"));
+    let bad = metis_nested_dissection_of_graph(&[0, 6], &[0, 1], vec![1]);
+    assert!(bad.unwrap_err().to_string().contains("out of range"));
+}

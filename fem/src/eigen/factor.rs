@@ -370,6 +370,40 @@ impl ShiftedSymbolic {
         Self::from_patterns_with_split(k, m, ordering, split)
     }
 
+    /// As [`Self::from_patterns`] with [`Ordering::Metis`], but METIS orders the quotient graph
+    /// that `graph` returns (`(start, ptr, adj)` as
+    /// [`metis_nested_dissection_of_graph`](super::metis::metis_nested_dissection_of_graph)
+    /// takes it) instead of the supervariables found in the pattern: a finite-element model
+    /// knows its node graph ([`Assembler::free_node_graph`](crate::assembly::Assembler::free_node_graph)),
+    /// and the order is the same. [`Self::time`] includes `graph` and METIS.
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn from_patterns_with_node_graph(
+        k: SymbolicSparseColMatRef<'_, usize>,
+        m: SymbolicSparseColMatRef<'_, usize>,
+        graph: impl FnOnce() -> (Vec<usize>, Vec<usize>, Vec<usize>),
+    ) -> Result<Self, EigenError> {
+        let t0 = Instant::now();
+        let (start, ptr, adj) = graph();
+        if start.last().copied().unwrap_or(0) != k.ncols() {
+            return Err(EigenError::Factorization(format!(
+                "the node graph holds {} columns, the pattern {}",
+                start.last().copied().unwrap_or(0),
+                k.ncols()
+            )));
+        }
+        let fwd = super::metis::metis_nested_dissection_of_graph(&start, &ptr, adj)?;
+        let mut s = Self::from_patterns_with_split(
+            k,
+            m,
+            &Ordering::Custom(fwd),
+            Some(Self::SPLIT_MIN_DOFS),
+        )?;
+        s.time = t0.elapsed();
+        Ok(s)
+    }
+
     /// As [`Self::new_with_split`] from the patterns of `K` and `M`.
     ///
     /// # Errors

@@ -27,12 +27,31 @@ use super::ordering::supervariables_and_graph;
 pub fn metis_nested_dissection(
     lower: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<Vec<usize>, EigenError> {
-    let n = lower.ncols();
     let (start, ptr, adj) = supervariables_and_graph(lower);
-    let ns = start.len() - 1;
+    metis_nested_dissection_of_graph(&start, &ptr, adj)
+}
+
+/// METIS nested dissection of a quotient graph given by the caller: vertex `s` stands for the
+/// columns `start[s]..start[s + 1]` (its weight is their number) and its neighbours are
+/// `adj[ptr[s]..ptr[s + 1]]` (symmetric, sorted, no self loops), as
+/// [`super::ordering::node_graph`] builds it. Returns `fwd` as [`metis_nested_dissection`].
+/// A finite-element model passes its node graph (the nodes with free DOFs, adjacent when an
+/// element holds both), which gives the same order as the supervariables of its matrix pattern
+/// without the pass over the pattern that finds them (0.09 s on the 37k cabinet).
+///
+/// # Errors
+/// As [`metis_nested_dissection`].
+pub fn metis_nested_dissection_of_graph(
+    start: &[usize],
+    ptr: &[usize],
+    adj: Vec<usize>,
+) -> Result<Vec<usize>, EigenError> {
+    let n = start.last().copied().unwrap_or(0);
+    let ns = start.len().saturating_sub(1);
     if ns == 0 {
         return Ok(Vec::new());
     }
+    check_graph(start, ptr, &adj)?;
     let edges = adj.len() / 2;
     let too_big = || {
         EigenError::Factorization(format!(
@@ -71,7 +90,7 @@ pub fn metis_nested_dissection(
     static METIS_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _one_at_a_time = METIS_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     // SAFETY: `xadj` has `nvtxs + 1` entries, `adjncy` has `xadj[nvtxs]`, all below `nvtxs`
-    // (a symmetric graph without self loops, from `node_graph`); `vwgt`, `perm` and `iperm`
+    // (a symmetric graph without self loops, checked by `check_graph`); `vwgt`, `perm` and `iperm`
     // have `nvtxs` entries; METIS reads the inputs and writes only `perm` and `iperm`.
     let status = unsafe {
         metis_sys::METIS_NodeND(
@@ -103,4 +122,36 @@ pub fn metis_nested_dissection(
         fwd.extend(start[s]..start[s + 1]);
     }
     Ok(fwd)
+}
+
+/// The graph METIS is given must be what its manual asks for (§5.5): `ptr` non-decreasing from
+/// 0 to `adj.len()` over `ns + 1` entries, every list sorted here, in range, without self loops
+/// and symmetric; `start` strictly increasing from 0 (every vertex holds a column).
+fn check_graph(start: &[usize], ptr: &[usize], adj: &[usize]) -> Result<(), EigenError> {
+    let ns = start.len() - 1;
+    let bad = |what: &str| {
+        Err(EigenError::Factorization(format!(
+            "the graph for METIS is malformed: {what}"
+        )))
+    };
+    if start[0] != 0 || start.windows(2).any(|w| w[1] <= w[0]) {
+        return bad("vertex column ranges not increasing from 0");
+    }
+    if ptr.len() != ns + 1 || ptr[0] != 0 || ptr[ns] != adj.len() {
+        return bad("adjacency offsets do not match the vertices");
+    }
+    if ptr.windows(2).any(|w| w[1] < w[0]) {
+        return bad("adjacency offsets decrease");
+    }
+    let list = |s: usize| &adj[ptr[s]..ptr[s + 1]];
+    for s in 0..ns {
+        let l = list(s);
+        if l.windows(2).any(|w| w[1] <= w[0]) || l.iter().any(|&t| t >= ns || t == s) {
+            return bad("an adjacency list is unsorted, out of range or has a self loop");
+        }
+        if l.iter().any(|&t| list(t).binary_search(&s).is_err()) {
+            return bad("the adjacency is not symmetric");
+        }
+    }
+    Ok(())
 }
