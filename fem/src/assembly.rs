@@ -35,6 +35,102 @@ pub struct DofMap {
 }
 
 impl DofMap {
+    /// Number the DOFs of `model` with the full DOFs in `fixed` (length `6 · nodes`) held:
+    /// the nodes of shell elements are active, their DOFs not fixed are free, numbered in
+    /// node order.
+    ///
+    /// # Errors
+    /// [`FemError::Input`] if every DOF is fixed or there are 2³² or more.
+    pub fn new(model: &ShellModel, fixed: &[bool]) -> Result<Self, FemError> {
+        let nn = model.mesh.nodes.len();
+        let mut active = vec![false; nn];
+        for k in 0..model.elements.len() {
+            for &n in model.element_nodes(k) {
+                active[n as usize] = true;
+            }
+        }
+        let mut free = vec![u32::MAX; 6 * nn];
+        let mut full = Vec::new();
+        for (n, _) in active.iter().enumerate().filter(|(_, a)| **a) {
+            for k in 0..6 {
+                let f = 6 * n + k;
+                if !fixed.get(f).copied().unwrap_or(false) {
+                    free[f] = u32::try_from(full.len())
+                        .map_err(|_| FemError::Input("more than 4 billion DOFs".into()))?;
+                    full.push(f as u32);
+                }
+            }
+        }
+        if full.is_empty() {
+            return Err(FemError::Input(
+                "every DOF of the model is fixed: nothing to solve".into(),
+            ));
+        }
+        Ok(DofMap { free, full, active })
+    }
+
+    /// The quotient graph of the free DOFs' pattern, from the elements: a vertex per node with
+    /// free DOFs (ascending), holding the free DOFs `start[v]..start[v + 1]`, adjacent to the
+    /// nodes an element shares with it (`adj[ptr[v]..ptr[v + 1]]`, sorted). Every pair of DOFs
+    /// of two such nodes is in the pattern, so this is the graph that
+    /// [`eigen::metis::metis_nested_dissection`](crate::eigen::metis::metis_nested_dissection)
+    /// finds in the pattern (its supervariables), built without reading the pattern;
+    /// [`eigen::metis::metis_nested_dissection_of_graph`](crate::eigen::metis::metis_nested_dissection_of_graph)
+    /// orders it. Needs only the numbering, not the pattern, so the ordering can run while
+    /// [`Assembler::with_dofs`] builds the pattern.
+    pub fn node_graph(&self, model: &ShellModel) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+        let nn = model.mesh.nodes.len();
+        let lower = lower_node_graph(model);
+        let free_of = |n: usize| {
+            (0..6)
+                .filter(|&d| self.free.get(6 * n + d).is_some_and(|&f| f != u32::MAX))
+                .count()
+        };
+        let mut vertex = vec![usize::MAX; nn];
+        let mut start = vec![0usize];
+        for (n, v) in vertex.iter_mut().enumerate() {
+            let c = free_of(n);
+            if c > 0 {
+                *v = start.len() - 1;
+                start.push(start[start.len() - 1] + c);
+            }
+        }
+        let nv = start.len() - 1;
+        // edges (s, t > s) from the lower lists, each once (the node itself is skipped)
+        let edges = |f: &mut dyn FnMut(usize, usize)| {
+            for (a, l) in lower.iter().enumerate() {
+                let s = vertex[a];
+                if s == usize::MAX {
+                    continue;
+                }
+                for &b in &l[1..] {
+                    let t = vertex[b as usize];
+                    if t != usize::MAX {
+                        f(s, t);
+                    }
+                }
+            }
+        };
+        let mut ptr = vec![0usize; nv + 1];
+        edges(&mut |s, t| {
+            ptr[s + 1] += 1;
+            ptr[t + 1] += 1;
+        });
+        for v in 0..nv {
+            ptr[v + 1] += ptr[v];
+        }
+        let mut fill = ptr[..nv].to_vec();
+        let mut adj = vec![0usize; ptr[nv]];
+        // each list receives its smaller neighbours (ascending) before its larger ones
+        edges(&mut |s, t| {
+            adj[fill[t]] = s;
+            fill[t] += 1;
+            adj[fill[s]] = t;
+            fill[s] += 1;
+        });
+        (start, ptr, adj)
+    }
+
     /// Number of free DOFs.
     pub fn n_free(&self) -> usize {
         self.full.len()
@@ -84,72 +180,6 @@ pub enum Operator {
 }
 
 impl Assembler {
-    /// The quotient graph of the free DOFs' pattern, from the elements: a vertex per node with
-    /// free DOFs (ascending), holding the free DOFs `start[v]..start[v + 1]`, adjacent to the
-    /// nodes an element shares with it (`adj[ptr[v]..ptr[v + 1]]`, sorted). Every pair of DOFs
-    /// of two such nodes is in the pattern, so this is the graph that
-    /// [`eigen::metis::metis_nested_dissection`](crate::eigen::metis::metis_nested_dissection)
-    /// finds in the pattern (its supervariables), built without reading the pattern;
-    /// [`eigen::metis::metis_nested_dissection_of_graph`](crate::eigen::metis::metis_nested_dissection_of_graph)
-    /// orders it.
-    pub fn free_node_graph(&self, model: &ShellModel) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
-        let nn = model.mesh.nodes.len();
-        let lower = lower_node_graph(model);
-        let free_of = |n: usize| {
-            (0..6)
-                .filter(|&d| {
-                    self.dofs
-                        .free
-                        .get(6 * n + d)
-                        .is_some_and(|&f| f != u32::MAX)
-                })
-                .count()
-        };
-        let mut vertex = vec![usize::MAX; nn];
-        let mut start = vec![0usize];
-        for (n, v) in vertex.iter_mut().enumerate() {
-            let c = free_of(n);
-            if c > 0 {
-                *v = start.len() - 1;
-                start.push(start[start.len() - 1] + c);
-            }
-        }
-        let nv = start.len() - 1;
-        // edges (s, t > s) from the lower lists, each once (the node itself is skipped)
-        let edges = |f: &mut dyn FnMut(usize, usize)| {
-            for (a, l) in lower.iter().enumerate() {
-                let s = vertex[a];
-                if s == usize::MAX {
-                    continue;
-                }
-                for &b in &l[1..] {
-                    let t = vertex[b as usize];
-                    if t != usize::MAX {
-                        f(s, t);
-                    }
-                }
-            }
-        };
-        let mut ptr = vec![0usize; nv + 1];
-        edges(&mut |s, t| {
-            ptr[s + 1] += 1;
-            ptr[t + 1] += 1;
-        });
-        for v in 0..nv {
-            ptr[v + 1] += ptr[v];
-        }
-        let mut fill = ptr[..nv].to_vec();
-        let mut adj = vec![0usize; ptr[nv]];
-        // each list receives its smaller neighbours (ascending) before its larger ones
-        edges(&mut |s, t| {
-            adj[fill[t]] = s;
-            fill[t] += 1;
-            adj[fill[s]] = t;
-            fill[s] += 1;
-        });
-        (start, ptr, adj)
-    }
-
     /// Build the DOF numbering and the pattern for `model` with the full DOFs in `fixed`
     /// (length `6 · nodes`) held at zero.
     ///
@@ -157,31 +187,15 @@ impl Assembler {
     /// [`FemError::Input`] if every DOF is fixed or the model is too large for 32-bit
     /// indices.
     pub fn new(model: &ShellModel, fixed: &[bool]) -> Result<Self, FemError> {
+        Self::with_dofs(model, DofMap::new(model, fixed)?)
+    }
+
+    /// As [`Self::new`] with the DOF numbering made by [`DofMap::new`].
+    ///
+    /// # Errors
+    /// [`FemError::Input`] if the model is too large for 32-bit indices.
+    pub fn with_dofs(model: &ShellModel, dofs: DofMap) -> Result<Self, FemError> {
         let nn = model.mesh.nodes.len();
-        let mut active = vec![false; nn];
-        for k in 0..model.elements.len() {
-            for &n in model.element_nodes(k) {
-                active[n as usize] = true;
-            }
-        }
-        let mut free = vec![u32::MAX; 6 * nn];
-        let mut full = Vec::new();
-        for (n, _) in active.iter().enumerate().filter(|(_, a)| **a) {
-            for k in 0..6 {
-                let f = 6 * n + k;
-                if !fixed.get(f).copied().unwrap_or(false) {
-                    free[f] = u32::try_from(full.len())
-                        .map_err(|_| FemError::Input("more than 4 billion DOFs".into()))?;
-                    full.push(f as u32);
-                }
-            }
-        }
-        if full.is_empty() {
-            return Err(FemError::Input(
-                "every DOF of the model is fixed: nothing to solve".into(),
-            ));
-        }
-        let dofs = DofMap { free, full, active };
         let n = dofs.n_free();
 
         let adj = lower_node_graph(model);

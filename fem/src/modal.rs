@@ -10,8 +10,9 @@ use std::time::{Duration, Instant};
 use faer::Mat;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 
-use crate::assembly::{Assembler, singular_error};
+use crate::assembly::{Assembler, DofMap, singular_error};
 use crate::constraint::{Fix, fixed_dofs};
+use crate::eigen::metis::metis_nested_dissection_of_graph;
 use crate::eigen::{
     EigenError, EigenParams, EigenSolution, Ordering, ShiftedSymbolic, participation,
     rigid_body_influence, solve_sparse, solve_sparse_with_symbolic,
@@ -76,10 +77,13 @@ pub struct ModalTiming {
     pub pattern_s: f64,
     /// Element matrices and scatter of K and M.
     pub assembly_s: f64,
-    /// Symbolic analysis (ordering) of K − σM.
+    /// Ordering and symbolic analysis of K − σM. With METIS (the default) the ordering runs
+    /// beside the pattern and the analysis beside the assembly, so this may exceed
+    /// [`Self::assembly_wall_s`].
     pub symbolic_s: f64,
-    /// Wall time of the assembly and the symbolic analysis, which run concurrently when the
-    /// system came from [`assemble_system_analysed`] (otherwise the assembly alone).
+    /// Wall time from the end of the pattern to the end of the assembly and the symbolic
+    /// analysis, which run concurrently when the system came from [`assemble_system_analysed`]
+    /// (otherwise the assembly alone).
     pub assembly_wall_s: f64,
     /// Numeric factorisations.
     pub factorization_s: f64,
@@ -199,42 +203,57 @@ fn assemble(
 ) -> Result<System, FemError> {
     let t0 = Instant::now();
     let fixed = fixed_dofs(&model.mesh, fixes)?;
-    let assembler = Assembler::new(model, &fixed)?;
-    let pattern_time = t0.elapsed();
-    let t1 = Instant::now();
-    let ordering = ordering.filter(|_| assembler.n() >= crate::eigen::DENSE_FALLBACK_DOFS);
-    let ((pattern, (k_values, m_values), assembly_time), analysis) = rayon::join(
-        || {
-            let t = Instant::now();
-            let (values, pattern) = rayon::join(
-                || assembler.assemble_pair_values(model, mass),
-                || assembler.pattern_copy(),
-            );
-            (pattern, values, t.elapsed())
-        },
-        || {
-            ordering.map(|o| {
-                let p = assembler.pattern();
-                match o {
-                    // METIS on the mesh's node graph: the pattern's supervariables, known here
-                    Ordering::Metis => ShiftedSymbolic::from_patterns_with_node_graph(p, p, || {
-                        assembler.free_node_graph(model)
-                    }),
-                    _ => ShiftedSymbolic::from_patterns(p, p, o),
-                }
+    let dofs = DofMap::new(model, &fixed)?;
+    let ordering = ordering.filter(|_| dofs.n_free() >= crate::eigen::DENSE_FALLBACK_DOFS);
+    // METIS orders the node graph (the pattern's supervariables, known from the elements) on
+    // a thread of its own while the pattern is built, the assembly starts as soon as the
+    // pattern is there, and the symbolic analysis once both are (on the 150k cabinet the
+    // pattern takes 0.6 s and METIS 0.9 s)
+    let graph = matches!(ordering, Some(Ordering::Metis)).then(|| dofs.node_graph(model));
+    std::thread::scope(|scope| {
+        let metis = graph.map(|(start, ptr, adj)| {
+            scope.spawn(move || {
+                let t = Instant::now();
+                let fwd = metis_nested_dissection_of_graph(&start, &ptr, adj);
+                fwd.map(|f| (f, t.elapsed()))
             })
-        },
-    );
-    let analysis = analysis.transpose()?.map(Arc::new);
-    Ok(System {
-        assembler,
-        pattern,
-        k_values,
-        m_values,
-        pattern_time,
-        assembly_time,
-        analysis,
-        assembly_wall: t1.elapsed(),
+        });
+        let assembler = Assembler::with_dofs(model, dofs)?;
+        let pattern_time = t0.elapsed();
+        let t1 = Instant::now();
+        let ((pattern, (k_values, m_values), assembly_time), analysis) = rayon::join(
+            || {
+                let t = Instant::now();
+                let (values, pattern) = rayon::join(
+                    || assembler.assemble_pair_values(model, mass),
+                    || assembler.pattern_copy(),
+                );
+                (pattern, values, t.elapsed())
+            },
+            || -> Option<Result<ShiftedSymbolic, EigenError>> {
+                let p = assembler.pattern();
+                match metis {
+                    Some(h) => {
+                        let order = h.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+                        Some(order.and_then(|(fwd, spent)| {
+                            ShiftedSymbolic::from_patterns_with_nd_order(p, p, fwd, spent)
+                        }))
+                    }
+                    None => ordering.map(|o| ShiftedSymbolic::from_patterns(p, p, o)),
+                }
+            },
+        );
+        let analysis = analysis.transpose()?.map(Arc::new);
+        Ok(System {
+            assembler,
+            pattern,
+            k_values,
+            m_values,
+            pattern_time,
+            assembly_time,
+            analysis,
+            assembly_wall: t1.elapsed(),
+        })
     })
 }
 

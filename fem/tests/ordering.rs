@@ -264,7 +264,7 @@ fn ordering_names_parse_and_unknown_ones_are_refused() {
     );
 }
 
-/// METIS on the model's node graph (`Assembler::free_node_graph`, no pass over the pattern)
+/// METIS on the model's node graph (`DofMap::node_graph`, no pass over the pattern)
 /// gives the order METIS gives on the supervariables of the assembled pattern, to the last
 /// index: the 2k and 10k cabinets free, with the feet clamped (nodes without free DOFs leave
 /// the graph) and with only some DOFs of a group held (lighter vertices).
@@ -284,7 +284,7 @@ fn metis_on_the_node_graph_equals_metis_on_the_pattern() {
             let fixes: Vec<Fix> = fixes.iter().map(|f| Fix::parse(f).unwrap()).collect();
             let fixed = fixed_dofs(&model.mesh, &fixes).unwrap();
             let asm = Assembler::new(&model, &fixed).unwrap();
-            let (start, ptr, adj) = asm.free_node_graph(&model);
+            let (start, ptr, adj) = asm.dofs.node_graph(&model);
             assert_eq!(*start.last().unwrap(), asm.n(), "{name} {fixes:?}");
             let from_graph = metis_nested_dissection_of_graph(&start, &ptr, adj).unwrap();
             let from_pattern = metis_nested_dissection(asm.pattern()).unwrap();

@@ -344,12 +344,12 @@ fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
         let t = &r.timing;
         writeln!(
             o,
-            "time: read+build {:.3} s, pattern {:.3} s, assembly {:.3} s and ordering {:.3} s concurrently ({:.3} s wall), factorisation {:.3} s, Lanczos {:.3} s, total {:.3} s",
+            "time: read+build {:.3} s, pattern {:.3} s then assembly {:.3} s, ordering {:.3} s beside them ({:.3} s wall), factorisation {:.3} s, Lanczos {:.3} s, total {:.3} s",
             read_s,
             t.pattern_s,
             t.assembly_s,
             t.symbolic_s,
-            t.assembly_wall_s,
+            t.pattern_s + t.assembly_wall_s,
             t.factorization_s,
             t.lanczos_s,
             read_s + t.total_s

@@ -370,37 +370,28 @@ impl ShiftedSymbolic {
         Self::from_patterns_with_split(k, m, ordering, split)
     }
 
-    /// As [`Self::from_patterns`] with [`Ordering::Metis`], but METIS orders the quotient graph
-    /// that `graph` returns (`(start, ptr, adj)` as
-    /// [`metis_nested_dissection_of_graph`](super::metis::metis_nested_dissection_of_graph)
-    /// takes it) instead of the supervariables found in the pattern: a finite-element model
-    /// knows its node graph ([`Assembler::free_node_graph`](crate::assembly::Assembler::free_node_graph)),
-    /// and the order is the same. [`Self::time`] includes `graph` and METIS.
+    /// As [`Self::from_patterns`] with [`Ordering::Metis`], but with the nested-dissection
+    /// order `fwd` made by the caller (as [`Ordering::Custom`], the split at the top separator
+    /// tried as for METIS): a finite-element model runs
+    /// [`metis_nested_dissection_of_graph`](super::metis::metis_nested_dissection_of_graph) on
+    /// its node graph ([`DofMap::node_graph`](crate::assembly::DofMap::node_graph)) while its
+    /// pattern is built. `spent` is the time that took; [`Self::time`] includes it.
     ///
     /// # Errors
     /// As [`Self::new`].
-    pub fn from_patterns_with_node_graph(
+    pub fn from_patterns_with_nd_order(
         k: SymbolicSparseColMatRef<'_, usize>,
         m: SymbolicSparseColMatRef<'_, usize>,
-        graph: impl FnOnce() -> (Vec<usize>, Vec<usize>, Vec<usize>),
+        fwd: Vec<usize>,
+        spent: Duration,
     ) -> Result<Self, EigenError> {
-        let t0 = Instant::now();
-        let (start, ptr, adj) = graph();
-        if start.last().copied().unwrap_or(0) != k.ncols() {
-            return Err(EigenError::Factorization(format!(
-                "the node graph holds {} columns, the pattern {}",
-                start.last().copied().unwrap_or(0),
-                k.ncols()
-            )));
-        }
-        let fwd = super::metis::metis_nested_dissection_of_graph(&start, &ptr, adj)?;
         let mut s = Self::from_patterns_with_split(
             k,
             m,
             &Ordering::Custom(fwd),
             Some(Self::SPLIT_MIN_DOFS),
         )?;
-        s.time = t0.elapsed();
+        s.time += spent;
         Ok(s)
     }
 
