@@ -77,7 +77,7 @@ use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
-use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::super::trisolve;
@@ -119,15 +119,34 @@ struct HalfSymbolic {
 }
 
 /// One chunk's entries of a half: local (row, col) pairs and their indices into `A`'s values.
-type HalfEntries<'a> = (&'a [Pair<usize, usize>], &'a [usize]);
+type HalfEntries<'a> = (&'a [Local], &'a [u32]);
+
+/// A stored entry of `B_h`: (row, col) local to the half, lower triangle (`row ≥ col`). 32-bit
+/// (the split is only tried below 2³² columns and stored entries): the entry lists of the
+/// 37k cabinet's halves are 6 M long, and half the bytes halve the time to write and sort them.
+#[derive(Clone, Copy)]
+struct Local {
+    row: u32,
+    col: u32,
+}
+
+impl Local {
+    fn new(row: usize, col: usize) -> Self {
+        // both below n < 2³² (checked by `SplitSymbolic::new`)
+        Self {
+            row: row as u32,
+            col: col as u32,
+        }
+    }
+}
 
 /// The entries of one column chunk of `A`, sorted to the halves (see [`SplitSymbolic::new`]).
 #[derive(Default)]
 struct ChunkEntries {
     /// Per half: (row, col) local to `B_h`, lower triangle.
-    pairs: [Vec<Pair<usize, usize>>; 2],
+    pairs: [Vec<Local>; 2],
     /// Per half: the index of each pair's entry in `A`'s values.
-    src: [Vec<usize>; 2],
+    src: [Vec<u32>; 2],
     /// Entries of `A_SS`: (index into `A`'s values, row, col), separator-local, row ≥ col.
     ass: Vec<(usize, usize, usize)>,
 }
@@ -256,7 +275,8 @@ impl SplitSymbolic {
         perm_fwd: &[usize],
     ) -> Result<Option<Self>, EigenError> {
         let n = perm_fwd.len();
-        if n < 3 || u32::try_from(n).is_err() {
+        // 32-bit local indices and entry indices ([`Local`], the gather maps)
+        if n < 3 || u32::try_from(n).is_err() || u32::try_from(pattern.compute_nnz()).is_err() {
             return Ok(None);
         }
         let mut inv = vec![0usize; n];
@@ -387,6 +407,13 @@ impl SplitSymbolic {
         // A_SS coupled to both), as a pair of local indices and the entry's index in A
         let entries_of = |(c0, c1): (usize, usize)| -> ChunkEntries {
             let mut out = ChunkEntries::default();
+            // room for every entry of the chunk in either half (only the pages written are
+            // mapped): no reallocation and copy while the lists grow
+            let chunk = pat.col_ptr()[c1] - pat.col_ptr()[c0];
+            for h in 0..2 {
+                out.pairs[h].reserve_exact(chunk);
+                out.src[h].reserve_exact(chunk);
+            }
             for j in c0..c1 {
                 for e in pat.col_range(j) {
                     let i = pat.row_idx()[e];
@@ -398,8 +425,8 @@ impl SplitSymbolic {
                         for (h, sl) in sloc.iter().enumerate() {
                             let (la, lb) = (sl[a], sl[b]);
                             if la != usize::MAX && lb != usize::MAX {
-                                out.pairs[h].push(Pair::new(la.max(lb), la.min(lb)));
-                                out.src[h].push(e);
+                                out.pairs[h].push(Local::new(la.max(lb), la.min(lb)));
+                                out.src[h].push(e as u32);
                             }
                         }
                     } else {
@@ -412,8 +439,8 @@ impl SplitSymbolic {
                             }
                         };
                         let (lp, lq) = (loc(p, hp), loc(q, hq));
-                        out.pairs[h].push(Pair::new(lp.max(lq), lp.min(lq)));
-                        out.src[h].push(e);
+                        out.pairs[h].push(Local::new(lp.max(lq), lp.min(lq)));
+                        out.src[h].push(e as u32);
                     }
                 }
             }
@@ -537,23 +564,19 @@ impl HalfSymbolic {
         let nnz = parts.iter().map(|(pairs, _)| pairs.len()).sum();
         let mut col_ptr = vec![0usize; m + 1];
         for p in parts.iter().flat_map(|(pairs, _)| pairs.iter()) {
-            col_ptr[p.col + 1] += 1;
+            col_ptr[p.col as usize + 1] += 1;
         }
         for c in 0..m {
             col_ptr[c + 1] += col_ptr[c];
         }
-        let too_many = || {
-            EigenError::Factorization(
-                "K − σM has 2³² or more stored entries: too many for the split factorisation"
-                    .into(),
-            )
-        };
-        let mut entries = vec![(0usize, 0u32); nnz];
+        // (row, source) pairs of 8 bytes: the sort below moves half the bytes of (usize, u32)
+        let mut entries = vec![(0u32, 0u32); nnz];
         let mut next = col_ptr.clone();
         for (pairs, src) in parts {
             for (p, &e) in pairs.iter().zip(src) {
-                entries[next[p.col]] = (p.row, u32::try_from(e).map_err(|_| too_many())?);
-                next[p.col] += 1;
+                let c = p.col as usize;
+                entries[next[c]] = (p.row, e);
+                next[c] += 1;
             }
         }
         drop(next);
@@ -567,7 +590,8 @@ impl HalfSymbolic {
                 ));
             }
         }
-        let (row_idx, gather): (Vec<usize>, Vec<u32>) = entries.into_iter().unzip();
+        let (row_idx, gather): (Vec<usize>, Vec<u32>) =
+            entries.into_iter().map(|(r, e)| (r as usize, e)).unzip();
         let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
         let position = |row: usize, col: usize| -> Option<usize> {
             let range = pattern.col_range(col);
