@@ -19,6 +19,7 @@ use fem::reduce::{
 };
 
 use crate::modal::plate_mesh;
+use fem::modal::{ModalOptions, modal};
 
 const INTERFACE_GROUPS: [&str; 4] = [
     "spring_top_left",
@@ -708,4 +709,50 @@ fn stress_modes_by_element_operator_equal_direct_evaluation() {
     }
     // f32 storage: about 6e-8 of the largest stress
     assert!(worst <= 2e-7, "relative difference {worst:e}");
+}
+
+/// A free body on a single interface point (NAFEMS FV12's 10 m plate, 0.05 m, reference steel,
+/// held by nothing): the reduced stiffness's rigid block is zero only to the rounding of
+/// `K_bb − K_bi K_ii⁻¹ K_ib`, which once made `K̂ − σM̂` indefinite at the small shift of the
+/// reduced eigenproblem ("not positive definite" at DOF 0). Six rigid-body modes and positive
+/// elastic ones come out, each an upper bound of the free plate's frequency (a Ritz space).
+#[test]
+fn free_body_on_one_interface_point_has_six_rigid_modes() {
+    let mesh = plate_mesh(8, 8, 10.0, 10.0, false);
+    let model = ShellModelBuilder::new(mesh, steel(0.05)).build().unwrap();
+    let opts = ReduceOptions {
+        interface: vec![InterfacePoint::spider("p", [5.0, 5.0, 0.0], 1.5)],
+        modes: ModeSelection::Count(4),
+        stress_modes: false,
+        ..Default::default()
+    };
+    let (body, _) = reduce(&model, &opts, MeshSource::default()).unwrap();
+    assert_eq!(body.modes.iter().filter(|m| m.rigid_body).count(), 6);
+    let elastic: Vec<f64> = body
+        .modes
+        .iter()
+        .filter(|m| !m.rigid_body)
+        .map(|m| m.frequency_hz)
+        .collect();
+    assert_eq!(elastic.len(), 4);
+    let full = modal(
+        &model,
+        &ModalOptions {
+            n_modes: 4,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let free: Vec<f64> = full
+        .modes
+        .iter()
+        .filter(|m| !m.rigid_body)
+        .map(|m| m.frequency_hz)
+        .collect();
+    for (r, f) in elastic.iter().zip(&free) {
+        assert!(
+            *r >= f * (1.0 - 1e-9),
+            "{r} Hz below the free plate's {f} Hz"
+        );
+    }
 }

@@ -564,7 +564,7 @@ where
 /// Dense `K̂ q = ω² M̂ q` by the spectral transformation (see the module docs), then one
 /// Gram–Schmidt pass in M̂ and a Rayleigh–Ritz step on `ZᵀK̂Z`: returns `Q`
 /// (`QᵀM̂Q = I`), the Rayleigh quotients ω² ascending and the number of rigid-body shapes
-/// (`|ω²| ≤ max(rigid_tolerance, 1e-9) · tr(K̂)/tr(M̂)`).
+/// (`|ω²| ≤ max(max(rigid_tolerance, 1e-9) · tr(K̂)/tr(M̂), 1e-9 · max|ω²|)`).
 ///
 /// # Errors
 /// [`ReduceError::Eigen`] if `K̂ − σM̂` is not positive definite or the decomposition fails.
@@ -580,14 +580,25 @@ pub fn orthonormalise(
     } else {
         1.0
     };
-    let sigma = -1e-6 * s;
-    let a = Mat::from_fn(n, n, |i, j| k[(i, j)] - sigma * m[(i, j)]);
-    let llt = a.llt(Side::Lower).map_err(|_| {
-        ReduceError::Eigen(EigenError::NotPositiveDefinite {
-            dof: 0,
-            shift: sigma,
-        })
-    })?;
+    // σ below the rigid-body shapes' zero: −1e-6·s first, then 100× lower up to −s, since a
+    // free body's rigid block of K̂ is zero only to the rounding of its cancellation (K_bb −
+    // K_bi K_ii⁻¹ K_ib of stiff spiders), which can exceed 1e-6·s·M̂ (a 10 m plate free on
+    // one interface point failed so). The Rayleigh–Ritz step below makes the result
+    // independent of σ to rounding.
+    let mut sigma = -1e-6 * s;
+    let llt = loop {
+        let a = Mat::from_fn(n, n, |i, j| k[(i, j)] - sigma * m[(i, j)]);
+        match a.llt(Side::Lower) {
+            Ok(llt) => break llt,
+            Err(_) if sigma > -s => sigma *= 100.0,
+            Err(_) => {
+                return Err(ReduceError::Eigen(EigenError::NotPositiveDefinite {
+                    dof: 0,
+                    shift: sigma,
+                }));
+            }
+        }
+    };
     let l = llt.L().to_owned();
     use faer::linalg::triangular_solve::{
         solve_lower_triangular_in_place, solve_upper_triangular_in_place,
@@ -631,7 +642,11 @@ pub fn orthonormalise(
         .map_err(|e| ReduceError::Eigen(EigenError::Factorization(format!("{e:?}"))))?;
     let z = &z * evd.U();
     let lam: Vec<f64> = (0..n).map(|i| evd.S().column_vector()[i]).collect();
-    let thr = rigid_tolerance.max(1e-9) * s;
+    // rigid: zero to the rounding of K̂'s rigid block, which scales with the stiffest shapes
+    // (a 10 m plate free on one spider: rigid ω² down to −4e-9 with s = 3.5e-4 and the
+    // highest ω² 1.8e3, the lowest elastic 136)
+    let top = lam.iter().fold(0.0f64, |a, l| a.max(l.abs()));
+    let thr = (rigid_tolerance.max(1e-9) * s).max(1e-9 * top);
     let n_rigid = lam.iter().filter(|l| l.abs() <= thr).count();
     Ok((z, lam, n_rigid))
 }
