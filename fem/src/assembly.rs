@@ -74,7 +74,9 @@ impl DofMap {
     /// nodes an element shares with it (`adj[ptr[v]..ptr[v + 1]]`, sorted). Every pair of DOFs
     /// of two such nodes is in the pattern, so this is the graph that
     /// [`eigen::metis::metis_nested_dissection`](crate::eigen::metis::metis_nested_dissection)
-    /// finds in the pattern (its supervariables), built without reading the pattern;
+    /// finds in the pattern (its supervariables; they would merge two consecutive nodes only
+    /// if both had the same neighbours and each other, which no mesh of the tests has), built
+    /// without reading the pattern;
     /// [`eigen::metis::metis_nested_dissection_of_graph`](crate::eigen::metis::metis_nested_dissection_of_graph)
     /// orders it. Needs only the numbering, not the pattern, so the ordering can run while
     /// [`Assembler::with_dofs`] builds the pattern.
