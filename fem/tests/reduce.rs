@@ -756,3 +756,28 @@ fn free_body_on_one_interface_point_has_six_rigid_modes() {
         );
     }
 }
+
+/// The reduced eigenproblem's rigid-body count on diagonal pencils: heavy boundary DOFs (as a
+/// large body's rotary inertia) make `tr K̂ / tr M̂` tiny, so rigid shapes whose ω² is zero only
+/// to rounding (and negative) are told by their gap to the elastic ones, through a shift that
+/// has to step down until `K̂ − σM̂` factors; an elastic ω² of 39 beside a stiff shape of 4e11 is
+/// not taken for a rigid one, for want of such a gap.
+#[test]
+fn reduced_rigid_shapes_are_told_by_their_gap() {
+    let pencil = |w2: &[f64], m: &[f64]| {
+        let n = w2.len();
+        let k = Mat::from_fn(n, n, |i, j| if i == j { w2[i] * m[i] } else { 0.0 });
+        let mm = Mat::from_fn(n, n, |i, j| if i == j { m[i] } else { 0.0 });
+        orthonormalise(&k, &mm, 0.0).unwrap()
+    };
+    let heavy = [1e7, 1e7, 1e7, 1e7, 1e7, 1e7, 1.0, 1.0, 1.0];
+    let noisy = [
+        -4e-9, -3e-9, 1e-12, 2e-12, -5e-12, 1e-13, 136.0, 457.0, 1845.0,
+    ];
+    let (_, lam, n_rigid) = pencil(&noisy, &heavy);
+    assert_eq!(n_rigid, 6, "{lam:?}");
+    assert!((lam[6] - 136.0).abs() < 1e-9 * 136.0, "{lam:?}");
+    let stiff = [0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 39.0, 150.0, 4e11];
+    let (_, lam, n_rigid) = pencil(&stiff, &heavy);
+    assert_eq!(n_rigid, 0, "{lam:?}");
+}

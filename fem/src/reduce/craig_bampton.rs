@@ -564,7 +564,8 @@ where
 /// Dense `K̂ q = ω² M̂ q` by the spectral transformation (see the module docs), then one
 /// Gram–Schmidt pass in M̂ and a Rayleigh–Ritz step on `ZᵀK̂Z`: returns `Q`
 /// (`QᵀM̂Q = I`), the Rayleigh quotients ω² ascending and the number of rigid-body shapes
-/// (`|ω²| ≤ max(max(rigid_tolerance, 1e-9) · tr(K̂)/tr(M̂), 1e-9 · max|ω²|)`).
+/// (`|ω²| ≤ max(rigid_tolerance, 1e-9) · tr(K̂)/tr(M̂)`, or the lowest `|ω²| ≤ 1e-10 ·
+/// max|ω²|` when a gap of 1e6 separates them from the rest).
 ///
 /// # Errors
 /// [`ReduceError::Eigen`] if `K̂ − σM̂` is not positive definite or the decomposition fails.
@@ -642,11 +643,23 @@ pub fn orthonormalise(
         .map_err(|e| ReduceError::Eigen(EigenError::Factorization(format!("{e:?}"))))?;
     let z = &z * evd.U();
     let lam: Vec<f64> = (0..n).map(|i| evd.S().column_vector()[i]).collect();
-    // rigid: zero to the rounding of K̂'s rigid block, which scales with the stiffest shapes
-    // (a 10 m plate free on one spider: rigid ω² down to −4e-9 with s = 3.5e-4 and the
-    // highest ω² 1.8e3, the lowest elastic 136)
-    let top = lam.iter().fold(0.0f64, |a, l| a.max(l.abs()));
-    let thr = (rigid_tolerance.max(1e-9) * s).max(1e-9 * top);
+    // rigid: |ω²| ≤ max(rigid_tolerance, 1e-9)·s, or zero to the rounding of K̂'s rigid
+    // block, which scales with the stiffest shapes (a 10 m plate free on one spider: rigid ω²
+    // down to −4e-9 with s = 3.5e-4, the highest ω² 1.8e3, the lowest elastic 136): the
+    // lowest |ω²| up to 1e-10 of the largest, where six orders of magnitude separate the last
+    // of them from the next. An elastic shape would be taken for a rigid one only if it lay
+    // 1e10 below the stiffest shape and 1e6 below the next one.
+    let mut mag: Vec<f64> = lam.iter().map(|l| l.abs()).collect();
+    mag.sort_by(f64::total_cmp);
+    let top = mag.last().copied().unwrap_or(0.0);
+    let mut thr = rigid_tolerance.max(1e-9) * s;
+    let candidates = mag.iter().take_while(|&&v| v <= 1e-10 * top).count();
+    if let Some(k) = (1..=candidates)
+        .rev()
+        .find(|&k| mag.get(k).is_none_or(|&next| next >= 1e6 * mag[k - 1]))
+    {
+        thr = thr.max(mag[k - 1]);
+    }
     let n_rigid = lam.iter().filter(|l| l.abs() <= thr).count();
     Ok((z, lam, n_rigid))
 }
