@@ -81,8 +81,16 @@ impl DofMap {
     /// orders it. Needs only the numbering, not the pattern, so the ordering can run while
     /// [`Assembler::with_dofs`] builds the pattern.
     pub fn node_graph(&self, model: &ShellModel) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
-        let nn = model.mesh.nodes.len();
-        let lower = lower_node_graph(model);
+        self.quotient_graph(&lower_node_graph(model))
+    }
+
+    /// [`Self::node_graph`] from the element node graph [`lower_node_graph`] made by the
+    /// caller (`fem modal` hands the same lists to [`Assembler::with_dofs_and_graph`]).
+    pub(crate) fn quotient_graph(
+        &self,
+        lower: &[Vec<u32>],
+    ) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+        let nn = lower.len();
         let free_of = |n: usize| {
             (0..6)
                 .filter(|&d| self.free.get(6 * n + d).is_some_and(|&f| f != u32::MAX))
@@ -197,10 +205,18 @@ impl Assembler {
     /// # Errors
     /// [`FemError::Input`] if the model is too large for 32-bit indices.
     pub fn with_dofs(model: &ShellModel, dofs: DofMap) -> Result<Self, FemError> {
+        Self::with_dofs_and_graph(model, dofs, lower_node_graph(model))
+    }
+
+    /// As [`Self::with_dofs`] with the element node graph [`lower_node_graph`] of `model`
+    /// made by the caller, who needed it already (for the ordering).
+    pub(crate) fn with_dofs_and_graph(
+        model: &ShellModel,
+        dofs: DofMap,
+        adj: Vec<Vec<u32>>,
+    ) -> Result<Self, FemError> {
         let nn = model.mesh.nodes.len();
         let n = dofs.n_free();
-
-        let adj = lower_node_graph(model);
         // Free DOFs of each node before component d: rank[7 n + d], d = 0..=6.
         let mut rank = vec![0u32; 7 * nn];
         for node in 0..nn {
@@ -600,7 +616,7 @@ pub(crate) fn singular_error(
 
 /// Node graph of the model's elements (lower: neighbours ≥ node), each list sorted with the
 /// node itself first.
-fn lower_node_graph(model: &ShellModel) -> Vec<Vec<u32>> {
+pub(crate) fn lower_node_graph(model: &ShellModel) -> Vec<Vec<u32>> {
     let mut adj: Vec<Vec<u32>> = vec![Vec::new(); model.mesh.nodes.len()];
     for k in 0..model.elements.len() {
         let en = model.element_nodes(k);

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use faer::Mat;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 
-use crate::assembly::{Assembler, DofMap, singular_error};
+use crate::assembly::{Assembler, DofMap, lower_node_graph, singular_error};
 use crate::constraint::{Fix, fixed_dofs};
 use crate::eigen::metis::metis_nested_dissection_of_graph;
 use crate::eigen::{
@@ -209,7 +209,9 @@ fn assemble(
     // a thread of its own while the pattern is built, the assembly starts as soon as the
     // pattern is there, and the symbolic analysis once both are (on the 150k cabinet the
     // pattern takes 0.6 s and METIS 0.9 s)
-    let graph = matches!(ordering, Some(Ordering::Metis)).then(|| dofs.node_graph(model));
+    // the element node graph, built once for the ordering and the pattern
+    let lower = lower_node_graph(model);
+    let graph = matches!(ordering, Some(Ordering::Metis)).then(|| dofs.quotient_graph(&lower));
     std::thread::scope(|scope| {
         let metis = graph.map(|(start, ptr, adj)| {
             scope.spawn(move || {
@@ -218,7 +220,7 @@ fn assemble(
                 fwd.map(|f| (f, t.elapsed()))
             })
         });
-        let assembler = Assembler::with_dofs(model, dofs)?;
+        let assembler = Assembler::with_dofs_and_graph(model, dofs, lower)?;
         let pattern_time = t0.elapsed();
         let t1 = Instant::now();
         let ((pattern, (k_values, m_values), assembly_time), analysis) = rayon::join(
