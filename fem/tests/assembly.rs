@@ -2,13 +2,15 @@
 //! the former two-pass serial-scatter assembler bit for bit (on a warped cabinet with
 //! sections, supports on chosen DOFs and point masses, and on a mixed quad/triangle plate),
 //! does not depend on the thread count, holds the rigid-body motions in the null space of a
-//! free K and the exact total mass in M; `sym_lower_matmat` agrees with a dense product.
+//! free K and the exact total mass in M; `sym_lower_matmat` agrees with a dense product, and
+//! with an entry-by-entry product on the cabinet's node blocks (`SymLower`, every panel width,
+//! both kernels).
 
 use std::path::Path;
 
 use fem::assembly::{Assembler, Operator};
 use fem::constraint::{Fix, fixed_dofs};
-use fem::eigen::{rigid_body_influence, sym_lower_matmat, sym_lower_mul};
+use fem::eigen::{SymLower, rigid_body_influence, sym_lower_matmat, sym_lower_mul};
 use fem::element::{MassKind, Material, PointMass, ShellSection};
 use fem::faer::sparse::{SparseColMat, Triplet};
 use fem::faer::{Mat, Par};
@@ -444,4 +446,77 @@ fn released_assembler_keeps_the_system_and_refuses_to_assemble_again() {
     assert!(again.is_err(), "assembly after release_maps must panic");
     let k = kept.assembler.assemble(&model, Operator::Stiffness);
     assert_eq!(bits(k.as_ref()), bits(kept.k()));
+}
+
+/// `A x` entry by entry from the stored lower triangle (the reference of the block kernels).
+fn entrywise_product(a: &Sp, x: &Mat<f64>) -> Mat<f64> {
+    let s = a.symbolic();
+    let mut y = Mat::<f64>::zeros(a.nrows(), x.ncols());
+    for j in 0..a.ncols() {
+        for p in s.col_range(j) {
+            let (i, v) = (s.row_idx()[p], a.val()[p]);
+            for c in 0..x.ncols() {
+                y[(i, c)] += v * x[(j, c)];
+                if i != j {
+                    y[(j, c)] += v * x[(i, c)];
+                }
+            }
+        }
+    }
+    y
+}
+
+/// The node-block kernels (the AVX-512F one where the processor has it, on `x` as it is; the
+/// row-major one for a row-strided `x`) against the entry-by-entry product, on the cabinet's K
+/// and M with supports on chosen DOFs, so that some nodes keep fewer than six DOFs (columns
+/// outside node blocks, shared rows outside runs of six), for every panel width, one thread
+/// and two chunks, and with `x` a column range of a wider matrix.
+#[test]
+fn node_block_products_equal_the_entrywise_product() {
+    let model = cabinet_2k(true);
+    let fixes = [
+        Fix::parse("feet:ux,uz,ry").unwrap(),
+        Fix::parse("spring_top_left:rx").unwrap(),
+    ];
+    let sys = fem::modal::assemble_system(&model, &fixes, MassKind::Consistent).unwrap();
+    let copy = |a: fem::faer::sparse::SparseColMatRef<'_, usize, f64>| {
+        Sp::new(a.symbolic().to_owned().unwrap(), a.val().to_vec())
+    };
+    let (k, m) = (copy(sys.k()), copy(sys.m()));
+    let n = k.nrows();
+    assert_ne!(
+        n % 6,
+        0,
+        "the supports should leave nodes with fewer than six DOFs"
+    );
+    let wide = Mat::from_fn(n, 20, |i, j| (((i * 37 + j * 11) % 29) as f64 - 14.0) / 7.0);
+    for a in [&k, &m] {
+        let op = SymLower::new(a.symbolic());
+        for b in [1usize, 3, 6, 8, 13] {
+            let x = wide.subcols(2, b).to_owned();
+            let want = entrywise_product(a, &x);
+            let scale = want.norm_max();
+            let xt = x.transpose().to_owned(); // x again, through a row-strided view
+            for par in [Par::Seq, Par::rayon(2)] {
+                for (label, got) in [
+                    ("in place", op.mul(a.as_ref(), wide.subcols(2, b), par)),
+                    ("row-strided", op.mul(a.as_ref(), xt.transpose(), par)),
+                    ("fresh", sym_lower_mul(a.as_ref(), x.as_ref(), par)),
+                ] {
+                    let err = (&got - &want).norm_max();
+                    assert!(
+                        err <= 1e-13 * scale,
+                        "{label} b {b} {par:?}: {err:e} of {scale:e}"
+                    );
+                }
+            }
+        }
+    }
+    // a matrix on another pattern is refused, not multiplied on the wrong blocks
+    let other = m.clone();
+    let op = SymLower::new(m.symbolic());
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        op.mul(other.as_ref(), wide.subcols(0, 1), Par::Seq)
+    }));
+    assert!(caught.is_err());
 }

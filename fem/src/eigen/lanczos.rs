@@ -72,7 +72,7 @@ use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
 
 use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic};
-use super::spmv::{PAR_CHUNKED, sym_lower_matmat, sym_lower_mul};
+use super::spmv::{PAR_CHUNKED, SymLower};
 use super::tall;
 use super::{EigenError, EigenInfo, EigenParams, EigenSolution, spectral_scale, to_hz};
 
@@ -237,6 +237,8 @@ fn sturm_inner(
 /// Counters and the factor used by the iteration.
 struct Ctx<'a, 'f> {
     m: SparseColMatRef<'a, usize, f64>,
+    /// `M`'s node blocks, found once for the iteration's products.
+    m_op: &'f SymLower<'a>,
     factor: &'f ShiftedFactor<'f>,
     par: Par,
     solves: usize,
@@ -256,7 +258,7 @@ impl Ctx<'_, '_> {
     /// [`PAR_CHUNKED`]): on the 37k cabinet a 6-column `M·U` took 30 ms on one thread.
     fn mul_m(&mut self, x: MatRef<'_, f64>, out: MatMut<'_, f64>) {
         self.matvecs += x.ncols();
-        sym_lower_matmat(self.m, x, out, PAR_CHUNKED);
+        self.m_op.matmat(self.m, x, out, PAR_CHUNKED);
     }
 }
 
@@ -641,8 +643,17 @@ where
     if mcap + b > n {
         mcap = ((n - b) / b) * b;
     }
+    // the node blocks of M, and of K (the same when they share their pattern, as the
+    // assembled systems do)
+    let m_op = SymLower::new(m.symbolic());
+    let k_op = if m_op.serves(k) {
+        m_op.clone()
+    } else {
+        SymLower::new(k.symbolic())
+    };
     let mut ctx = Ctx {
         m,
+        m_op: &m_op,
         factor: &factor,
         par: params.par,
         solves: 0,
@@ -774,8 +785,8 @@ where
             // ---- extract, refine by Rayleigh quotients, verify residuals ----
             let ysel = Mat::<f64>::from_fn(j, count, |r, c| y[(r, sel[c])]);
             let mut phi = tall::a_c(v.subcols(0, j), ysel.as_ref());
-            let mut kp = sym_lower_mul(k, phi.as_ref(), PAR_CHUNKED);
-            let mut mp = sym_lower_mul(m, phi.as_ref(), PAR_CHUNKED);
+            let mut kp = k_op.mul(k, phi.as_ref(), PAR_CHUNKED);
+            let mut mp = m_op.mul(m, phi.as_ref(), PAR_CHUNKED);
             ctx.matvecs += 2 * count;
             let mut lambda = Vec::with_capacity(count);
             for c in 0..count {
@@ -863,20 +874,22 @@ where
                         x.as_mut(),
                     );
                 }
-                let refined = rayleigh_ritz(k, m, x, ctx.par).and_then(|(l2, p2, kp2, mp2)| {
-                    ctx.matvecs += 2 * n_new;
-                    let nr2 = l2.iter().filter(|l| l.abs() <= rigid_thr).count();
-                    let r2 = residuals_from(kp2.as_ref(), mp2.as_ref(), &l2, nr2, scale);
-                    let w2 = r2.iter().copied().fold(0.0, f64::max);
-                    let w_locked = res[..n_locked].iter().copied().fold(0.0, f64::max);
-                    (w2.max(w_locked) < worst_residual).then_some((
-                        l2,
-                        p2,
-                        mp2,
-                        r2,
-                        w2.max(w_locked),
-                    ))
-                });
+                let refined = rayleigh_ritz((k, &k_op), (m, &m_op), x, ctx.par).and_then(
+                    |(l2, p2, kp2, mp2)| {
+                        ctx.matvecs += 2 * n_new;
+                        let nr2 = l2.iter().filter(|l| l.abs() <= rigid_thr).count();
+                        let r2 = residuals_from(kp2.as_ref(), mp2.as_ref(), &l2, nr2, scale);
+                        let w2 = r2.iter().copied().fold(0.0, f64::max);
+                        let w_locked = res[..n_locked].iter().copied().fold(0.0, f64::max);
+                        (w2.max(w_locked) < worst_residual).then_some((
+                            l2,
+                            p2,
+                            mp2,
+                            r2,
+                            w2.max(w_locked),
+                        ))
+                    },
+                );
                 // back to ascending eigenvalues: the refined order, or exactly the one before
                 let improved = refined.is_some();
                 let back: Vec<usize> = match refined {
@@ -1049,13 +1062,13 @@ type RitzBlock = (Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
 /// definite. `x` is consumed: `Q` and `φ` take its place, and `MX`'s buffer becomes `Mφ`
 /// (on this host every fresh n × c block costs its page faults, about 0.6 ms per MB).
 fn rayleigh_ritz(
-    k: SparseColMatRef<'_, usize, f64>,
-    m: SparseColMatRef<'_, usize, f64>,
+    (k, k_op): (SparseColMatRef<'_, usize, f64>, &SymLower<'_>),
+    (m, m_op): (SparseColMatRef<'_, usize, f64>, &SymLower<'_>),
     x: Mat<f64>,
     par: Par,
 ) -> Option<RitzBlock> {
     let c = x.ncols();
-    let mx = sym_lower_mul(m, x.as_ref(), PAR_CHUNKED);
+    let mx = m_op.mul(m, x.as_ref(), PAR_CHUNKED);
     let g = tall::at_b(x.as_ref(), mx.as_ref());
     let g = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (g[(i, j)] + g[(j, i)]));
     let llt = g.llt(faer::Side::Lower).ok()?;
@@ -1071,7 +1084,7 @@ fn rayleigh_ritz(
     };
     let mut q = lower_solve(x);
     let mut mq = lower_solve(mx);
-    let mut kq = sym_lower_mul(k, q.as_ref(), PAR_CHUNKED);
+    let mut kq = k_op.mul(k, q.as_ref(), PAR_CHUNKED);
     let h = tall::at_b(q.as_ref(), kq.as_ref());
     let h = Mat::<f64>::from_fn(c, c, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
     let evd = h.self_adjoint_eigen(faer::Side::Lower).ok()?;

@@ -59,7 +59,7 @@ pub use lanczos::{
     DENSE_FALLBACK_DOFS, STURM_RETRIES, solve_sparse, solve_sparse_with_factor,
     solve_sparse_with_factor_and, solve_sparse_with_symbolic, sturm_check,
 };
-pub use spmv::{sym_lower_matmat, sym_lower_mul};
+pub use spmv::{SymLower, sym_lower_matmat, sym_lower_mul};
 
 /// Errors of the eigen-solver.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -4,14 +4,24 @@
 //! column form. The product is `A x = L x + Lᵀ x − diag(A) x`: every stored entry `a_ij` with
 //! `i > j` contributes `a_ij x_j` to `y_i` and `a_ij x_i` to `y_j`; a diagonal entry contributes
 //! once. One pass over the stored entries serves a panel of up to [`PANEL`] columns of the
-//! block, held row-major as fixed-size arrays so the inner loops are unrolled.
+//! block.
 //!
 //! **Node blocks.** Shell matrices have 6 DOFs per node, so the 6 columns of a node share
 //! their rows below the node's diagonal block: column `j + k` stores exactly the rows of
 //! column `j` from its `k`-th on. Such a group of [`GROUP`] columns is detected from the
-//! structure (never assumed) and processed together: each shared row `i` reads `x_i` and
-//! updates `y_i` once for the 6 columns instead of 6 times. Columns not in a group take the
-//! one-column path; both give `y` up to rounding order.
+//! structure (never assumed; [`SymLower`] keeps what it found for an iteration's repeated
+//! products) and processed together. Columns not in a group take a one-column path; both
+//! give `y` up to rounding order.
+//!
+//! **Two kernels.** Where the processor has AVX-512F the product runs on `x` and `y` in place
+//! (column-major): a neighbouring node's 6 shared rows are a stored 6 × 6 block, whose
+//! columns give `y_I += B x_J` and whose rows, transposed in registers, `y_J += Bᵀ x_I`
+//! (module `wide`). Elsewhere, and for a row-strided `x`, the panel is copied to rows of `W`
+//! values (fixed-size arrays, so the loops unroll) and each shared row `i` reads `x_i` and
+//! updates `y_i` once for the 6 columns. On the 37k cabinet's `M` (6.1 M stored entries, 6
+//! columns) a product takes 13–14 ms on two cores with the first and its kept blocks, against
+//! 25–33 ms with the second finding the blocks on every call (`eigen_bench`'s Lanczos
+//! orthogonalisation, whose `M·U` it is, 0.53–0.66 → 0.43–0.50 s in three interleaved pairs).
 //!
 //! **Parallel.** With `Par::Rayon(_)` (any thread count, even one) and enough work the stored
 //! columns are cut into [`PAR_CHUNKS`] contiguous chunks of about equal stored entries (the
@@ -24,7 +34,7 @@
 use std::cell::RefCell;
 
 use faer::reborrow::ReborrowMut;
-use faer::sparse::SparseColMatRef;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
@@ -52,46 +62,18 @@ pub const PAR_CHUNKS: usize = 2;
 /// `x` is `n × b` (any `b`; one pass over the matrix per panel of [`PANEL`] columns), `out` is
 /// `n × b` and is overwritten. With `Par::Rayon(_)` and enough work the product runs in
 /// [`PAR_CHUNKS`] chunks on rayon's pool (see the module docs: independent of the thread
-/// count, equal to `Par::Seq` up to rounding).
+/// count, equal to `Par::Seq` up to rounding). Each call finds the node blocks anew; an
+/// iteration that multiplies by the same matrix many times keeps a [`SymLower`].
 ///
 /// # Panics
 /// If the dimensions do not agree.
 pub fn sym_lower_matmat(
     a_lower: SparseColMatRef<'_, usize, f64>,
     x: MatRef<'_, f64>,
-    mut out: MatMut<'_, f64>,
+    out: MatMut<'_, f64>,
     par: Par,
 ) {
-    let n = a_lower.nrows();
-    assert_eq!(a_lower.ncols(), n, "matrix must be square");
-    assert_eq!(x.nrows(), n, "x has the wrong number of rows");
-    assert_eq!(out.nrows(), n, "out has the wrong number of rows");
-    assert_eq!(
-        out.ncols(),
-        x.ncols(),
-        "out has the wrong number of columns"
-    );
-    let b = x.ncols();
-    if b == 0 || n == 0 {
-        return;
-    }
-    let mut c0 = 0;
-    while c0 < b {
-        let w = (b - c0).min(PANEL);
-        let xp = x.subcols(c0, w);
-        let op = out.rb_mut().subcols_mut(c0, w);
-        match w {
-            1 => panel::<1>(a_lower, xp, op, par),
-            2 => panel::<2>(a_lower, xp, op, par),
-            3 => panel::<3>(a_lower, xp, op, par),
-            4 => panel::<4>(a_lower, xp, op, par),
-            5 => panel::<5>(a_lower, xp, op, par),
-            6 => panel::<6>(a_lower, xp, op, par),
-            7 => panel::<7>(a_lower, xp, op, par),
-            _ => panel::<8>(a_lower, xp, op, par),
-        }
-        c0 += w;
-    }
+    SymLower::new(a_lower.symbolic()).matmat(a_lower, x, out, par);
 }
 
 /// `A · x` as a new matrix; see [`sym_lower_matmat`].
@@ -104,6 +86,324 @@ pub fn sym_lower_mul(
     sym_lower_matmat(a_lower, x, out.as_mut(), par);
     out
 }
+
+/// A lower-triangle pattern with its node blocks and parallel chunks found once, for the
+/// repeated products of an iteration (`M·U` every Lanczos step; `K·Φ` and `M·Φ` of the
+/// Rayleigh quotients, when `K` and `M` share their pattern).
+///
+/// Finding the node blocks compares every column's row indices with its node's first column
+/// (on the 37k cabinet 4 ms, a seventh of a 6-column product before the blocks were kept).
+#[derive(Clone, Debug)]
+pub struct SymLower<'a> {
+    sym: SymbolicSparseColMatRef<'a, usize>,
+    /// `group[j]`: columns `j..j + GROUP` form a node block inside one chunk.
+    group: Vec<bool>,
+    /// The parallel chunks of columns (about equal stored entries).
+    chunks: Vec<(usize, usize)>,
+}
+
+impl<'a> SymLower<'a> {
+    /// Finds the node blocks of `sym` (a square lower-triangle pattern).
+    ///
+    /// # Panics
+    /// If `sym` is not square.
+    pub fn new(sym: SymbolicSparseColMatRef<'a, usize>) -> Self {
+        let n = sym.nrows();
+        assert_eq!(sym.ncols(), n, "matrix must be square");
+        let chunks = split_by_nnz(sym, PAR_CHUNKS);
+        let mut group = vec![false; n];
+        for &(j0, j1) in &chunks {
+            let mut j = j0;
+            while j < j1 {
+                if node_group(sym, j, j1).is_some() {
+                    group[j] = true;
+                    j += GROUP;
+                } else {
+                    j += 1;
+                }
+            }
+        }
+        Self { sym, group, chunks }
+    }
+
+    /// Whether `a`'s pattern is this one (the same arrays, not a copy), so that
+    /// [`SymLower::matmat`] takes it.
+    pub fn serves(&self, a: SparseColMatRef<'_, usize, f64>) -> bool {
+        let s = a.symbolic();
+        std::ptr::eq(s.col_ptr(), self.sym.col_ptr())
+            && std::ptr::eq(s.row_idx(), self.sym.row_idx())
+            && s.col_nnz().is_none() == self.sym.col_nnz().is_none()
+    }
+
+    /// `out = A · x` for the matrix `a_lower` on this pattern; see [`sym_lower_matmat`].
+    ///
+    /// # Panics
+    /// If `a_lower` is not on this pattern (the same arrays) or the dimensions disagree.
+    pub fn matmat(
+        &self,
+        a_lower: SparseColMatRef<'_, usize, f64>,
+        x: MatRef<'_, f64>,
+        mut out: MatMut<'_, f64>,
+        par: Par,
+    ) {
+        assert!(self.serves(a_lower), "the matrix is not on this pattern");
+        let n = a_lower.nrows();
+        assert_eq!(x.nrows(), n, "x has the wrong number of rows");
+        assert_eq!(out.nrows(), n, "out has the wrong number of rows");
+        assert_eq!(
+            out.ncols(),
+            x.ncols(),
+            "out has the wrong number of columns"
+        );
+        let b = x.ncols();
+        if b == 0 || n == 0 {
+            return;
+        }
+        let wide = wide::available() && x.row_stride() == 1 && out.row_stride() == 1;
+        let mut c0 = 0;
+        while c0 < b {
+            let w = (b - c0).min(PANEL);
+            let xp = x.subcols(c0, w);
+            let op = out.rb_mut().subcols_mut(c0, w);
+            if wide {
+                match w {
+                    1 => self.panel_wide::<1>(a_lower, xp, op, par),
+                    2 => self.panel_wide::<2>(a_lower, xp, op, par),
+                    3 => self.panel_wide::<3>(a_lower, xp, op, par),
+                    4 => self.panel_wide::<4>(a_lower, xp, op, par),
+                    5 => self.panel_wide::<5>(a_lower, xp, op, par),
+                    6 => self.panel_wide::<6>(a_lower, xp, op, par),
+                    7 => self.panel_wide::<7>(a_lower, xp, op, par),
+                    _ => self.panel_wide::<8>(a_lower, xp, op, par),
+                }
+            } else {
+                match w {
+                    1 => self.panel::<1>(a_lower, xp, op, par, accumulate_best::<1>),
+                    2 => self.panel::<2>(a_lower, xp, op, par, accumulate_best::<2>),
+                    3 => self.panel::<3>(a_lower, xp, op, par, accumulate_best::<3>),
+                    4 => self.panel::<4>(a_lower, xp, op, par, accumulate_best::<4>),
+                    5 => self.panel::<5>(a_lower, xp, op, par, accumulate_best::<5>),
+                    6 => self.panel::<6>(a_lower, xp, op, par, accumulate_best::<6>),
+                    7 => self.panel::<7>(a_lower, xp, op, par, accumulate_best::<7>),
+                    _ => self.panel::<8>(a_lower, xp, op, par, accumulate_best::<8>),
+                }
+            }
+            c0 += w;
+        }
+    }
+
+    /// `A · x` as a new matrix; see [`SymLower::matmat`].
+    pub fn mul(
+        &self,
+        a_lower: SparseColMatRef<'_, usize, f64>,
+        x: MatRef<'_, f64>,
+        par: Par,
+    ) -> Mat<f64> {
+        let mut out = Mat::zeros(x.nrows(), x.ncols());
+        self.matmat(a_lower, x, out.as_mut(), par);
+        out
+    }
+
+    /// One panel of `W` columns by the AVX-512F kernel ([`wide`]), on `x` and `out` in place
+    /// (both with unit row stride); in [`PAR_CHUNKS`] chunks as [`SymLower::panel`].
+    fn panel_wide<const W: usize>(
+        &self,
+        a: SparseColMatRef<'_, usize, f64>,
+        x: MatRef<'_, f64>,
+        mut out: MatMut<'_, f64>,
+        par: Par,
+    ) {
+        let n = a.nrows();
+        debug_assert_eq!(x.ncols(), W);
+        out.fill(0.0);
+        let ldx = x.col_stride().unsigned_abs();
+        let ldy = out.col_stride().unsigned_abs();
+        let (xp, yp) = (x.as_ptr(), out.as_ptr_mut());
+        let view = |ptr: *mut f64, ld, r0, rows| wide::Cols { ptr, ld, r0, rows };
+        let parallel = matches!(par, Par::Rayon(_)) && a.compute_nnz() * W >= PAR_WORK_THRESHOLD;
+        if !parallel {
+            let all = view(yp, ldy, 0, n);
+            // SAFETY: AVX-512F is present (checked by the caller); x and out are n × W with
+            // unit row stride and the given column strides; `out` is written only here
+            unsafe { wide::accumulate::<W>(a, &self.group, xp, ldx, all, all, 0, n) };
+            return;
+        }
+        let chunks = &self.chunks;
+        let far_len: Vec<usize> = chunks.iter().map(|&(_, j1)| n - j1).collect();
+        let mut fars: Vec<Mat<f64>> = far_len.iter().map(|&l| Mat::zeros(l, W)).collect();
+        let far_views: Vec<wide::Cols> = fars
+            .iter_mut()
+            .zip(chunks)
+            .map(|(f, &(_, j1))| view(f.as_ptr_mut(), f.col_stride().unsigned_abs(), j1, n - j1))
+            .collect();
+        let yv = wide::Cols {
+            ptr: yp,
+            ld: ldy,
+            r0: 0,
+            rows: n,
+        };
+        let (xs, ldx) = (
+            wide::Cols {
+                ptr: xp.cast_mut(),
+                ld: ldx,
+                r0: 0,
+                rows: n,
+            },
+            ldx,
+        );
+        chunks
+            .par_iter()
+            .zip(&far_views)
+            .for_each(|(&(j0, j1), &far)| {
+                let (xs, yv) = (&xs, &yv);
+                let own = wide::Cols {
+                    ptr: yv.ptr.wrapping_add(j0),
+                    ld: yv.ld,
+                    r0: j0,
+                    rows: j1 - j0,
+                };
+                // SAFETY: as above; the chunks write the disjoint rows j0..j1 of `out` and their
+                // own far buffers, and only read x
+                unsafe { wide::accumulate::<W>(a, &self.group, xs.ptr, ldx, own, far, j0, j1) };
+            });
+        // out[j1_c ..] += far_c, in chunk order
+        for (f, &(_, j1)) in fars.iter().zip(chunks) {
+            for c in 0..W {
+                let dst = out.rb_mut().col_mut(c).subrows_mut(j1, n - j1);
+                for (o, v) in dst.iter_mut().zip(f.col(c).iter()) {
+                    *o += *v;
+                }
+            }
+        }
+    }
+
+    /// One panel of the `x.ncols() ≤ W` columns of `x`, held in rows of `W` values (the
+    /// lanes past `x.ncols()` are zero and are not written back).
+    fn panel<const W: usize>(
+        &self,
+        a: SparseColMatRef<'_, usize, f64>,
+        x: MatRef<'_, f64>,
+        out: MatMut<'_, f64>,
+        par: Par,
+        kernel: Kernel<W>,
+    ) {
+        let len = a.nrows() * W;
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut s) if len <= SCRATCH_MAX => {
+                let [xs, ys, fs] = &mut *s;
+                self.panel_in::<W>(a, x, out, par, kernel, [xs, ys, fs])
+            }
+            // re-entered on this thread (a rayon worker running another product while it
+            // waits) or too large to keep: fresh buffers
+            _ => self.panel_in::<W>(
+                a,
+                x,
+                out,
+                par,
+                kernel,
+                [&mut Vec::new(), &mut Vec::new(), &mut Vec::new()],
+            ),
+        });
+    }
+
+    /// [`SymLower::panel`] with the scratch vectors `xs`, `ys`, `fs` (any contents; resized
+    /// here).
+    fn panel_in<const W: usize>(
+        &self,
+        a: SparseColMatRef<'_, usize, f64>,
+        x: MatRef<'_, f64>,
+        mut out: MatMut<'_, f64>,
+        par: Par,
+        kernel: Kernel<W>,
+        [xs, ys, fs]: [&mut Vec<f64>; 3],
+    ) {
+        let n = a.nrows();
+        let used = x.ncols();
+        debug_assert!(used <= W);
+        if xs.len() < n * W {
+            xs.resize(n * W, 0.0);
+        }
+        ys.clear();
+        ys.resize(n * W, 0.0);
+        let (xt, _) = xs[..n * W].as_chunks_mut::<W>();
+        let (y, _) = ys.as_chunks_mut::<W>();
+        // Row-major copy of x: every row written whole, the columns read as streams; the
+        // unused lanes zeroed (the scratch keeps an earlier product's values).
+        let cols: Vec<_> = (0..used).map(|c| x.col(c)).collect();
+        for (r, row) in xt.iter_mut().enumerate() {
+            let mut v = [0.0f64; W];
+            for (c, col) in cols.iter().enumerate() {
+                v[c] = col[r];
+            }
+            *row = v;
+        }
+        let xt: &[[f64; W]] = xt;
+        let nnz = a.compute_nnz();
+        // Whatever the thread count (even one), so the result depends only on `par`'s kind.
+        let parallel = matches!(par, Par::Rayon(_)) && nnz * W >= PAR_WORK_THRESHOLD;
+        if parallel {
+            let chunks = &self.chunks;
+            let mut own: Vec<&mut [[f64; W]]> = Vec::with_capacity(chunks.len());
+            let mut rest = &mut *y;
+            for &(j0, j1) in chunks {
+                let (head, tail) = rest.split_at_mut(j1 - j0);
+                own.push(head);
+                rest = tail;
+            }
+            // far rows j1..n of every chunk (a Gmsh numbering reaches most of them), carved
+            // from one zeroed scratch array
+            let far_len: Vec<usize> = chunks.iter().map(|&(_, j1)| n - j1).collect();
+            let total: usize = far_len.iter().sum();
+            fs.clear();
+            fs.resize(total * W, 0.0);
+            let (far_all, _) = fs.as_chunks_mut::<W>();
+            let mut far: Vec<&mut [[f64; W]]> = Vec::with_capacity(chunks.len());
+            let mut rest = far_all;
+            for &l in &far_len {
+                let (head, tail) = rest.split_at_mut(l);
+                far.push(head);
+                rest = tail;
+            }
+            chunks
+                .par_iter()
+                .zip(own.into_par_iter())
+                .zip(far.par_iter_mut())
+                .for_each(|((&(j0, j1), own), far)| kernel(a, &self.group, xt, own, far, j0, j1));
+            // y[j1_c ..] += far_c, in chunk order for every row.
+            y.par_chunks_mut(ROW_BLOCK)
+                .enumerate()
+                .for_each(|(blk, ys)| {
+                    let r0 = blk * ROW_BLOCK;
+                    let r1 = r0 + ys.len();
+                    for (&(_, j1), f) in chunks.iter().zip(&far) {
+                        let (lo, hi) = (r0.max(j1), r1.min(j1 + f.len()));
+                        for r in lo..hi.max(lo) {
+                            add(&mut ys[r - r0], &f[r - j1]);
+                        }
+                    }
+                });
+        } else {
+            kernel(a, &self.group, xt, y, &mut [], 0, n);
+        }
+        for (c, col) in out.rb_mut().col_iter_mut().enumerate() {
+            for (o, row) in col.iter_mut().zip(y.iter()) {
+                *o = row[c];
+            }
+        }
+    }
+}
+
+/// The kernel of a panel: `y += (L + Lᵀ − diag) x` over the stored columns `j0..j1` of `L`,
+/// on row-major rows of `W` values, with the node blocks `group` (see [`accumulate`]).
+type Kernel<const W: usize> = fn(
+    SparseColMatRef<'_, usize, f64>,
+    &[bool],
+    &[[f64; W]],
+    &mut [[f64; W]],
+    &mut [[f64; W]],
+    usize,
+    usize,
+);
 
 /// Rows per block of the row-major copies.
 const ROW_BLOCK: usize = 4096;
@@ -118,120 +418,6 @@ thread_local! {
 
 /// Largest scratch array kept per thread (values).
 const SCRATCH_MAX: usize = 1 << 25;
-
-/// One panel of exactly `W` columns.
-fn panel<const W: usize>(
-    a: SparseColMatRef<'_, usize, f64>,
-    x: MatRef<'_, f64>,
-    out: MatMut<'_, f64>,
-    par: Par,
-) {
-    let len = a.nrows() * W;
-    SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut s) if len <= SCRATCH_MAX => {
-            let [xs, ys, fs] = &mut *s;
-            panel_in::<W>(a, x, out, par, xs, ys, fs)
-        }
-        // re-entered on this thread (a rayon worker running another product while it
-        // waits) or too large to keep: fresh buffers
-        _ => panel_in::<W>(
-            a,
-            x,
-            out,
-            par,
-            &mut Vec::new(),
-            &mut Vec::new(),
-            &mut Vec::new(),
-        ),
-    });
-}
-
-/// [`panel`] with the scratch vectors `xs`, `ys`, `fs` (any contents; resized here).
-fn panel_in<const W: usize>(
-    a: SparseColMatRef<'_, usize, f64>,
-    x: MatRef<'_, f64>,
-    mut out: MatMut<'_, f64>,
-    par: Par,
-    xs: &mut Vec<f64>,
-    ys: &mut Vec<f64>,
-    fs: &mut Vec<f64>,
-) {
-    let n = a.nrows();
-    if xs.len() < n * W {
-        xs.resize(n * W, 0.0);
-    }
-    ys.clear();
-    ys.resize(n * W, 0.0);
-    let (xt, _) = xs[..n * W].as_chunks_mut::<W>();
-    let (y, _) = ys.as_chunks_mut::<W>();
-    // Row-major copy of x, block of rows by block of rows (cache-friendly both ways).
-    for (blk, rows) in xt.chunks_mut(ROW_BLOCK).enumerate() {
-        let r0 = blk * ROW_BLOCK;
-        for c in 0..W {
-            let col = x.col(c).subrows(r0, rows.len());
-            for (r, v) in rows.iter_mut().zip(col.iter()) {
-                r[c] = *v;
-            }
-        }
-    }
-    let xt: &[[f64; W]] = xt;
-    let nnz = a.compute_nnz();
-    // Whatever the thread count (even one), so the result depends only on `par`'s kind.
-    let parallel = matches!(par, Par::Rayon(_)) && nnz * W >= PAR_WORK_THRESHOLD;
-    if parallel {
-        let chunks = split_by_nnz(a, PAR_CHUNKS);
-        let mut own: Vec<&mut [[f64; W]]> = Vec::with_capacity(chunks.len());
-        let mut rest = &mut *y;
-        for &(j0, j1) in &chunks {
-            let (head, tail) = rest.split_at_mut(j1 - j0);
-            own.push(head);
-            rest = tail;
-        }
-        // far rows j1..n of every chunk (a Gmsh numbering reaches most of them), carved
-        // from one zeroed scratch array
-        let far_len: Vec<usize> = chunks.iter().map(|&(_, j1)| n - j1).collect();
-        let total: usize = far_len.iter().sum();
-        fs.clear();
-        fs.resize(total * W, 0.0);
-        let (far_all, _) = fs.as_chunks_mut::<W>();
-        let mut far: Vec<&mut [[f64; W]]> = Vec::with_capacity(chunks.len());
-        let mut rest = far_all;
-        for &l in &far_len {
-            let (head, tail) = rest.split_at_mut(l);
-            far.push(head);
-            rest = tail;
-        }
-        chunks
-            .par_iter()
-            .zip(own.into_par_iter())
-            .zip(far.par_iter_mut())
-            .for_each(|((&(j0, j1), own), far)| accumulate_best::<W>(a, xt, own, far, j0, j1));
-        // y[j1_c ..] += far_c, in chunk order for every row.
-        y.par_chunks_mut(ROW_BLOCK)
-            .enumerate()
-            .for_each(|(blk, ys)| {
-                let r0 = blk * ROW_BLOCK;
-                let r1 = r0 + ys.len();
-                for (&(_, j1), f) in chunks.iter().zip(&far) {
-                    let (lo, hi) = (r0.max(j1), r1.min(j1 + f.len()));
-                    for r in lo..hi.max(lo) {
-                        add(&mut ys[r - r0], &f[r - j1]);
-                    }
-                }
-            });
-    } else {
-        accumulate_best::<W>(a, xt, y, &mut [], 0, n);
-    }
-    for (blk, rows) in y.chunks(ROW_BLOCK).enumerate() {
-        let r0 = blk * ROW_BLOCK;
-        for c in 0..W {
-            let col = out.rb_mut().col_mut(c).subrows_mut(r0, rows.len());
-            for (o, r) in col.iter_mut().zip(rows) {
-                *o = r[c];
-            }
-        }
-    }
-}
 
 #[inline(always)]
 fn add<const W: usize>(y: &mut [f64; W], x: &[f64; W]) {
@@ -248,10 +434,9 @@ fn axpy<const W: usize>(y: &mut [f64; W], v: f64, x: &[f64; W]) {
 }
 
 /// Splits the columns into `parts` contiguous ranges with about equal stored entries.
-fn split_by_nnz(a: SparseColMatRef<'_, usize, f64>, parts: usize) -> Vec<(usize, usize)> {
-    let n = a.ncols();
-    let sym = a.symbolic();
-    let total = a.compute_nnz().max(1);
+fn split_by_nnz(sym: SymbolicSparseColMatRef<'_, usize>, parts: usize) -> Vec<(usize, usize)> {
+    let n = sym.ncols();
+    let total = sym.compute_nnz().max(1);
     let mut out = Vec::with_capacity(parts);
     let mut start = 0usize;
     let mut acc = 0usize;
@@ -272,16 +457,14 @@ fn split_by_nnz(a: SparseColMatRef<'_, usize, f64>, parts: usize) -> Vec<(usize,
 /// of column `j` from position `k` on, the first `GROUP` rows of column `j` are
 /// `j..j + GROUP`, and every later row lies below them. Returns the position ranges'
 /// starts of the `GROUP` columns and the number of shared rows below the block.
-#[inline(always)]
 fn node_group(
-    a: SparseColMatRef<'_, usize, f64>,
+    sym: SymbolicSparseColMatRef<'_, usize>,
     j: usize,
     j1: usize,
 ) -> Option<([usize; GROUP], usize)> {
     if j + GROUP > j1 {
         return None;
     }
-    let sym = a.symbolic();
     let rows = sym.row_idx();
     let r0 = sym.col_range(j);
     let len = r0.len();
@@ -310,10 +493,19 @@ fn node_group(
     Some((starts, len - GROUP))
 }
 
+/// The position-range starts of a node block found by [`node_group`] (`group[j]`) and the
+/// number of its shared rows.
+#[inline(always)]
+fn group_at(sym: SymbolicSparseColMatRef<'_, usize>, j: usize) -> ([usize; GROUP], usize) {
+    let starts = std::array::from_fn(|k| sym.col_range(j + k).start);
+    (starts, sym.col_range(j).len() - GROUP)
+}
+
 /// [`accumulate`] compiled for AVX2 with FMA when the processor has them (runtime detection;
 /// the `[f64; W]` row operations then use 256-bit registers). Same arithmetic, same order.
 fn accumulate_best<const W: usize>(
     a: SparseColMatRef<'_, usize, f64>,
+    group: &[bool],
     xt: &[[f64; W]],
     own: &mut [[f64; W]],
     far: &mut [[f64; W]],
@@ -325,21 +517,22 @@ fn accumulate_best<const W: usize>(
         #[target_feature(enable = "avx2,fma")]
         fn avx2<const W: usize>(
             a: SparseColMatRef<'_, usize, f64>,
+            group: &[bool],
             xt: &[[f64; W]],
             own: &mut [[f64; W]],
             far: &mut [[f64; W]],
             j0: usize,
             j1: usize,
         ) {
-            accumulate::<W>(a, xt, own, far, j0, j1)
+            accumulate::<W>(a, group, xt, own, far, j0, j1)
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the processor supports AVX2 and FMA (checked at run time).
-            return unsafe { avx2::<W>(a, xt, own, far, j0, j1) };
+            return unsafe { avx2::<W>(a, group, xt, own, far, j0, j1) };
         }
     }
-    accumulate::<W>(a, xt, own, far, j0, j1)
+    accumulate::<W>(a, group, xt, own, far, j0, j1)
 }
 
 /// `y += (L + Lᵀ − diag) x` restricted to the stored columns `j0..j1`: rows `j0..j1` go to
@@ -347,6 +540,7 @@ fn accumulate_best<const W: usize>(
 #[inline(always)]
 fn accumulate<const W: usize>(
     a: SparseColMatRef<'_, usize, f64>,
+    group: &[bool],
     xt: &[[f64; W]],
     own: &mut [[f64; W]],
     far: &mut [[f64; W]],
@@ -358,7 +552,8 @@ fn accumulate<const W: usize>(
     let vals = a.val();
     let mut j = j0;
     while j < j1 {
-        if let Some((starts, n_tail)) = node_group(a, j, j1) {
+        if group[j] {
+            let (starts, n_tail) = group_at(sym, j);
             let mut xg = [[0.0f64; W]; GROUP];
             xg.copy_from_slice(&xt[j..j + GROUP]);
             let mut yg = [[0.0f64; W]; GROUP];
@@ -399,23 +594,322 @@ fn accumulate<const W: usize>(
             j += GROUP;
             continue;
         }
-        let xj = xt[j];
-        let mut yj = [0.0f64; W];
-        let range = sym.col_range(j);
-        for (&i, &v) in rows[range.clone()].iter().zip(&vals[range]) {
-            if i > j {
-                axpy(&mut yj, v, &xt[i]);
-                let yi = if i < j1 {
-                    &mut own[i - j0]
-                } else {
-                    &mut far[i - j1]
-                };
-                axpy(yi, v, &xj);
-            } else if i == j {
-                axpy(&mut yj, v, &xj);
+        one_column::<W>(a, xt, own, far, j, j0, j1);
+        j += 1;
+    }
+}
+
+/// The part of [`accumulate`] of one stored column `j` (not in a node block).
+#[inline(always)]
+fn one_column<const W: usize>(
+    a: SparseColMatRef<'_, usize, f64>,
+    xt: &[[f64; W]],
+    own: &mut [[f64; W]],
+    far: &mut [[f64; W]],
+    j: usize,
+    j0: usize,
+    j1: usize,
+) {
+    let sym = a.symbolic();
+    let rows = sym.row_idx();
+    let vals = a.val();
+    let xj = xt[j];
+    let mut yj = [0.0f64; W];
+    let range = sym.col_range(j);
+    for (&i, &v) in rows[range.clone()].iter().zip(&vals[range]) {
+        if i > j {
+            axpy(&mut yj, v, &xt[i]);
+            let yi = if i < j1 {
+                &mut own[i - j0]
+            } else {
+                &mut far[i - j1]
+            };
+            axpy(yi, v, &xj);
+        } else if i == j {
+            axpy(&mut yj, v, &xj);
+        }
+    }
+    add(&mut own[j - j0], &yj);
+}
+
+/// The AVX-512F kernel, on `x` and `out` as they are (column-major): no row-major copies.
+///
+/// A node block `J` (6 columns) keeps its `y` rows as `W` registers of 6 lanes (one per
+/// column of `x`, lanes over the node's DOFs) while its shared rows are taken 6 at a time when
+/// they are a neighbouring node `I`'s 6 consecutive rows. That stored 6 × 6 block `B` is 6
+/// contiguous runs of 6 values, its columns: `y_I += B x_J` is `6W` multiply–adds on them,
+/// `y_J += Bᵀ x_I` another `6W` on its rows, which an in-register transpose (20 shuffles)
+/// gives. Other rows, and columns not in a node block, take scalar loops.
+///
+/// On the 37k cabinet's `M` (6.1 M stored entries, 6 columns, one core) the row-major kernel
+/// took 27 ms a product, 10 of them in the copies of `x` and `y` to and from rows of `W`
+/// values and their zeroing, and its node-block loop was bound by its memory traffic
+/// (values, the copies, the random rows of `x` and `y`).
+mod wide {
+    use faer::sparse::SparseColMatRef;
+
+    /// Whether the processor has AVX-512F (run-time detection, cached by `std`).
+    #[inline]
+    pub(super) fn available() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx512f")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
+
+    /// A column-major block of rows `r0..r0 + rows` of `n × W` (column stride `ld`), as a raw
+    /// pointer: the chunks of a parallel product write disjoint row ranges of the same output.
+    #[derive(Clone, Copy)]
+    pub(super) struct Cols {
+        pub(super) ptr: *mut f64,
+        pub(super) ld: usize,
+        pub(super) r0: usize,
+        pub(super) rows: usize,
+    }
+    // SAFETY: `Cols` is a view of rows no other chunk writes (the caller splits them)
+    unsafe impl Send for Cols {}
+    unsafe impl Sync for Cols {}
+
+    /// `y += (L + Lᵀ − diag) x` over the stored columns `j0..j1`, for `x` (`n × W`,
+    /// contiguous columns with stride `ldx`): rows `j0..j1` of `y` go to `own` (rows `j0..j1`
+    /// of the output), rows `≥ j1` to `far` (rows `j1..n`).
+    ///
+    /// # Safety
+    /// The processor has AVX-512F; `x` points to `n × W` values with column stride `ldx`;
+    /// `own` and `far` are valid for writes of their rows and columns and are not written by
+    /// anyone else meanwhile; `group` is the node blocks of `a`'s pattern.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn accumulate<const W: usize>(
+        a: SparseColMatRef<'_, usize, f64>,
+        group: &[bool],
+        x: *const f64,
+        ldx: usize,
+        own: Cols,
+        far: Cols,
+        j0: usize,
+        j1: usize,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as the caller's
+        unsafe {
+            x86::accumulate::<W>(a, group, x, ldx, own, far, j0, j1)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (a, group, x, ldx, own, far, j0, j1);
+            unreachable!("AVX-512F kernel off x86-64")
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    mod x86 {
+        use super::super::{GROUP, group_at};
+        use super::{Cols, SparseColMatRef};
+        use std::arch::x86_64::{
+            __m512d, _mm512_add_pd, _mm512_fmadd_pd, _mm512_mask_storeu_pd, _mm512_maskz_loadu_pd,
+            _mm512_set1_pd, _mm512_setzero_pd, _mm512_shuffle_f64x2, _mm512_unpackhi_pd,
+            _mm512_unpacklo_pd,
+        };
+
+        /// The lanes of a node's 6 DOFs.
+        const SIX: u8 = 0b0011_1111;
+
+        /// The pointer to row `i` of column `c` of the output, in `own` or `far`.
+        #[inline(always)]
+        unsafe fn row_ptr(own: Cols, far: Cols, i: usize, c: usize) -> *mut f64 {
+            let v = if i < own.r0 + own.rows { own } else { far };
+            debug_assert!(i >= v.r0 && i < v.r0 + v.rows);
+            // SAFETY: i is a row of that block (the caller's ranges)
+            unsafe { v.ptr.add(c * v.ld + (i - v.r0)) }
+        }
+
+        /// Rows of the 6 × 6 block whose columns are `b` (lanes 6 and 7 zero): `out[r][k] =
+        /// b[k][r]`, the usual 8 × 8 transpose by unpacks and 128-bit lane shuffles with the
+        /// last two rows zero.
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn transpose6(b: &[__m512d; GROUP]) -> [__m512d; GROUP] {
+            let z = _mm512_setzero_pd();
+            let t0 = _mm512_unpacklo_pd(b[0], b[1]);
+            let t1 = _mm512_unpackhi_pd(b[0], b[1]);
+            let t2 = _mm512_unpacklo_pd(b[2], b[3]);
+            let t3 = _mm512_unpackhi_pd(b[2], b[3]);
+            let t4 = _mm512_unpacklo_pd(b[4], b[5]);
+            let t5 = _mm512_unpackhi_pd(b[4], b[5]);
+            let u0 = _mm512_shuffle_f64x2::<0x88>(t0, t2);
+            let u1 = _mm512_shuffle_f64x2::<0x88>(t1, t3);
+            let u2 = _mm512_shuffle_f64x2::<0xdd>(t0, t2);
+            let u3 = _mm512_shuffle_f64x2::<0xdd>(t1, t3);
+            let u4 = _mm512_shuffle_f64x2::<0x88>(t4, z);
+            let u5 = _mm512_shuffle_f64x2::<0x88>(t5, z);
+            let u6 = _mm512_shuffle_f64x2::<0xdd>(t4, z);
+            let u7 = _mm512_shuffle_f64x2::<0xdd>(t5, z);
+            [
+                _mm512_shuffle_f64x2::<0x88>(u0, u4),
+                _mm512_shuffle_f64x2::<0x88>(u1, u5),
+                _mm512_shuffle_f64x2::<0x88>(u2, u6),
+                _mm512_shuffle_f64x2::<0x88>(u3, u7),
+                _mm512_shuffle_f64x2::<0xdd>(u0, u4),
+                _mm512_shuffle_f64x2::<0xdd>(u1, u5),
+            ]
+        }
+
+        /// See [`super::accumulate`].
+        #[target_feature(enable = "avx512f")]
+        #[allow(clippy::too_many_arguments)]
+        pub(super) unsafe fn accumulate<const W: usize>(
+            a: SparseColMatRef<'_, usize, f64>,
+            group: &[bool],
+            x: *const f64,
+            ldx: usize,
+            own: Cols,
+            far: Cols,
+            j0: usize,
+            j1: usize,
+        ) {
+            let sym = a.symbolic();
+            let rows = sym.row_idx();
+            let vals = a.val();
+            let cp = sym.col_ptr();
+            // SAFETY (the whole loop): x is n × W with stride ldx, every row index is < n,
+            // the value runs lie in their columns' ranges, and row_ptr stays in own/far
+            unsafe {
+                let xv = |i: usize, c: usize| *x.add(c * ldx + i);
+                let mut j = j0;
+                while j < j1 {
+                    if !group[j] {
+                        // one stored column: y_i += a_ij x_j, y_j += a_ij x_i
+                        let mut yj = [0.0f64; W];
+                        for p in sym.col_range(j) {
+                            let (i, v) = (rows[p], vals[p]);
+                            if i > j {
+                                for (c, y) in yj.iter_mut().enumerate() {
+                                    *y += v * xv(i, c);
+                                    *row_ptr(own, far, i, c) += v * xv(j, c);
+                                }
+                            } else if i == j {
+                                for (c, y) in yj.iter_mut().enumerate() {
+                                    *y += v * xv(j, c);
+                                }
+                            }
+                        }
+                        for (c, y) in yj.iter().enumerate() {
+                            *row_ptr(own, far, j, c) += *y;
+                        }
+                        j += 1;
+                        continue;
+                    }
+                    let (starts, n_tail) = group_at(sym, j);
+                    // the next node block's runs of values and rows, fetched ahead (each
+                    // run is a few cache lines that the hardware prefetcher does not
+                    // learn before it ends)
+                    if j + 2 * GROUP < cp.len() {
+                        let (p0, p1) = (cp[j + GROUP], cp[j + 2 * GROUP]);
+                        let mut q = p0;
+                        while q < p1 {
+                            prefetch(vals.as_ptr().add(q));
+                            q += 8;
+                        }
+                        let mut q = p0;
+                        while q < cp[j + GROUP + 1] {
+                            prefetch(rows.as_ptr().add(q).cast());
+                            q += 8;
+                        }
+                    }
+                    // x_J's values, broadcast from here: xj[k][c] = x[j + k, c]
+                    let mut xj = [[0.0f64; W]; GROUP];
+                    for (k, r) in xj.iter_mut().enumerate() {
+                        for (c, v) in r.iter_mut().enumerate() {
+                            *v = xv(j + k, c);
+                        }
+                    }
+                    // y_J, lanes over the node's DOFs, one register a column of x
+                    let mut yj = [_mm512_setzero_pd(); W];
+                    // diagonal block: D[k][m] with entry (j + r, j + k), r ≥ k, at
+                    // starts[k] + r − k
+                    let mut d = [[0.0f64; 8]; GROUP];
+                    for k in 0..GROUP {
+                        for r in k..GROUP {
+                            let v = vals[starts[k] + r - k];
+                            d[k][r] = v;
+                            d[r][k] = v;
+                        }
+                    }
+                    for (m, dm) in d.iter().enumerate() {
+                        let col = _mm512_maskz_loadu_pd(SIX, dm.as_ptr());
+                        for (c, y) in yj.iter_mut().enumerate() {
+                            *y = _mm512_fmadd_pd(col, _mm512_set1_pd(xj[m][c]), *y);
+                        }
+                    }
+                    let base = starts[0] + GROUP;
+                    let tail_rows = &rows[base..base + n_tail];
+                    let vp: [*const f64; GROUP] =
+                        std::array::from_fn(|k| vals.as_ptr().add(starts[k] + GROUP - k));
+                    let mut t = 0;
+                    while t < n_tail {
+                        let i = tail_rows[t];
+                        // rows are sorted and distinct: 6 consecutive ones when the 6th is
+                        // i + 5; all of them in `own` or all in `far`
+                        let run = t + GROUP <= n_tail
+                            && tail_rows[t + GROUP - 1] == i + GROUP - 1
+                            && (i + GROUP <= j1 || i >= j1);
+                        if run {
+                            let b: [__m512d; GROUP] =
+                                std::array::from_fn(|k| _mm512_maskz_loadu_pd(SIX, vp[k].add(t)));
+                            // y_I += B x_J
+                            #[allow(clippy::needless_range_loop)] // c indexes xj's rows and y
+                            for c in 0..W {
+                                let mut acc = _mm512_setzero_pd();
+                                for (k, bk) in b.iter().enumerate() {
+                                    acc = _mm512_fmadd_pd(*bk, _mm512_set1_pd(xj[k][c]), acc);
+                                }
+                                let yp = row_ptr(own, far, i, c);
+                                let cur = _mm512_maskz_loadu_pd(SIX, yp);
+                                _mm512_mask_storeu_pd(yp, SIX, _mm512_add_pd(cur, acc));
+                            }
+                            // y_J += Bᵀ x_I
+                            let br = transpose6(&b);
+                            for (c, y) in yj.iter_mut().enumerate() {
+                                for (r, row) in br.iter().enumerate() {
+                                    *y = _mm512_fmadd_pd(*row, _mm512_set1_pd(xv(i + r, c)), *y);
+                                }
+                            }
+                            t += GROUP;
+                        } else {
+                            let bi: [f64; GROUP] = std::array::from_fn(|k| *vp[k].add(t));
+                            let mut brow = [0.0f64; 8];
+                            brow[..GROUP].copy_from_slice(&bi);
+                            let row = _mm512_maskz_loadu_pd(SIX, brow.as_ptr());
+                            for (c, y) in yj.iter_mut().enumerate() {
+                                let mut acc = 0.0;
+                                for (k, v) in bi.iter().enumerate() {
+                                    acc += v * xj[k][c];
+                                }
+                                *row_ptr(own, far, i, c) += acc;
+                                *y = _mm512_fmadd_pd(row, _mm512_set1_pd(xv(i, c)), *y);
+                            }
+                            t += 1;
+                        }
+                    }
+                    for (c, y) in yj.iter().enumerate() {
+                        let yp = row_ptr(own, far, j, c);
+                        let cur = _mm512_maskz_loadu_pd(SIX, yp);
+                        _mm512_mask_storeu_pd(yp, SIX, _mm512_add_pd(cur, *y));
+                    }
+                    j += GROUP;
+                }
             }
         }
-        add(&mut own[j - j0], &yj);
-        j += 1;
+
+        #[inline(always)]
+        unsafe fn prefetch(p: *const f64) {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            // SAFETY: a prefetch does not fault
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.cast()) }
+        }
     }
 }

@@ -54,8 +54,8 @@ use super::stress_modes::StressOperators;
 use super::{ModeSelection, ReduceError, ReduceOptions};
 use crate::constraint::DOF_NAMES;
 use crate::eigen::{
-    EigenError, EigenInfo, EigenParams, FactorKind, ShiftedSymbolic, rigid_body_influence,
-    solve_sparse_with_factor_and, solve_sparse_with_symbolic, sym_lower_matmat,
+    EigenError, EigenInfo, EigenParams, FactorKind, ShiftedSymbolic, SymLower,
+    rigid_body_influence, solve_sparse_with_factor_and, solve_sparse_with_symbolic,
 };
 use crate::element::MassKind;
 use crate::model::ShellModel;
@@ -154,9 +154,10 @@ fn dense_sym_product(a: &SparseColMat<usize, f64>, t: MatRef<'_, f64>, par: faer
     let nn = t.ncols();
     let mut p = Mat::<f64>::zeros(nn, nn);
     let mut at = Mat::<f64>::zeros(t.nrows(), PRODUCT_BLOCK.min(nn));
+    let op = SymLower::new(a.symbolic());
     for j0 in (0..nn).step_by(PRODUCT_BLOCK) {
         let w = PRODUCT_BLOCK.min(nn - j0);
-        sym_lower_matmat(
+        op.matmat(
             a.as_ref(),
             t.subcols(j0, w),
             at.as_mut().subcols_mut(0, w),
