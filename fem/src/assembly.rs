@@ -90,55 +90,12 @@ impl DofMap {
         &self,
         lower: &[Vec<u32>],
     ) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
-        let nn = lower.len();
         let free_of = |n: usize| {
             (0..6)
                 .filter(|&d| self.free.get(6 * n + d).is_some_and(|&f| f != u32::MAX))
                 .count()
         };
-        let mut vertex = vec![usize::MAX; nn];
-        let mut start = vec![0usize];
-        for (n, v) in vertex.iter_mut().enumerate() {
-            let c = free_of(n);
-            if c > 0 {
-                *v = start.len() - 1;
-                start.push(start[start.len() - 1] + c);
-            }
-        }
-        let nv = start.len() - 1;
-        // edges (s, t > s) from the lower lists, each once (the node itself is skipped)
-        let edges = |f: &mut dyn FnMut(usize, usize)| {
-            for (a, l) in lower.iter().enumerate() {
-                let s = vertex[a];
-                if s == usize::MAX {
-                    continue;
-                }
-                for &b in &l[1..] {
-                    let t = vertex[b as usize];
-                    if t != usize::MAX {
-                        f(s, t);
-                    }
-                }
-            }
-        };
-        let mut ptr = vec![0usize; nv + 1];
-        edges(&mut |s, t| {
-            ptr[s + 1] += 1;
-            ptr[t + 1] += 1;
-        });
-        for v in 0..nv {
-            ptr[v + 1] += ptr[v];
-        }
-        let mut fill = ptr[..nv].to_vec();
-        let mut adj = vec![0usize; ptr[nv]];
-        // each list receives its smaller neighbours (ascending) before its larger ones
-        edges(&mut |s, t| {
-            adj[fill[t]] = s;
-            fill[t] += 1;
-            adj[fill[s]] = t;
-            fill[s] += 1;
-        });
-        (start, ptr, adj)
+        quotient_graph_by(lower, free_of)
     }
 
     /// Number of free DOFs.
@@ -634,6 +591,59 @@ pub(crate) fn lower_node_graph(model: &ShellModel) -> Vec<Vec<u32>> {
         a.dedup();
     });
     adj
+}
+
+/// The quotient graph of [`DofMap::quotient_graph`] for any numbering that gives node `n`
+/// `count(n)` consecutive unknowns, the nodes' in ascending order (the nodes with none are
+/// left out): `(start, ptr, adj)` from the element node graph `lower`.
+pub(crate) fn quotient_graph_by(
+    lower: &[Vec<u32>],
+    count: impl Fn(usize) -> usize,
+) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let nn = lower.len();
+    let mut vertex = vec![usize::MAX; nn];
+    let mut start = vec![0usize];
+    for (n, v) in vertex.iter_mut().enumerate() {
+        let c = count(n);
+        if c > 0 {
+            *v = start.len() - 1;
+            start.push(start[start.len() - 1] + c);
+        }
+    }
+    let nv = start.len() - 1;
+    // edges (s, t > s) from the lower lists, each once (the node itself is skipped)
+    let edges = |f: &mut dyn FnMut(usize, usize)| {
+        for (a, l) in lower.iter().enumerate() {
+            let s = vertex[a];
+            if s == usize::MAX {
+                continue;
+            }
+            for &b in &l[1..] {
+                let t = vertex[b as usize];
+                if t != usize::MAX {
+                    f(s, t);
+                }
+            }
+        }
+    };
+    let mut ptr = vec![0usize; nv + 1];
+    edges(&mut |s, t| {
+        ptr[s + 1] += 1;
+        ptr[t + 1] += 1;
+    });
+    for v in 0..nv {
+        ptr[v + 1] += ptr[v];
+    }
+    let mut fill = ptr[..nv].to_vec();
+    let mut adj = vec![0usize; ptr[nv]];
+    // each list receives its smaller neighbours (ascending) before its larger ones
+    edges(&mut |s, t| {
+        adj[fill[t]] = s;
+        fill[t] += 1;
+        adj[fill[s]] = t;
+        fill[s] += 1;
+    });
+    (start, ptr, adj)
 }
 
 /// Hands the allocator's free pages back to the operating system (glibc's `malloc_trim`; a

@@ -52,9 +52,11 @@ use super::damping::damping_ratios;
 use super::spider::InterfaceSystem;
 use super::stress_modes::StressOperators;
 use super::{ModeSelection, ReduceError, ReduceOptions};
+use crate::assembly::{lower_node_graph, quotient_graph_by};
 use crate::constraint::DOF_NAMES;
+use crate::eigen::metis::metis_nested_dissection_of_graph;
 use crate::eigen::{
-    EigenError, EigenInfo, EigenParams, FactorKind, ShiftedSymbolic, SymLower,
+    EigenError, EigenInfo, EigenParams, FactorKind, Ordering, ShiftedSymbolic, SymLower,
     rigid_body_influence, solve_sparse_with_factor_and, solve_sparse_with_symbolic,
 };
 use crate::element::MassKind;
@@ -249,6 +251,42 @@ impl Numbering {
     /// The interior block's pattern: the interior rows of each interior column, in order
     /// (the interior numbering is increasing, so they stay sorted). The numeric split in
     /// [`craig_bampton_with_analysis`] keeps exactly these entries.
+    /// The interior DOFs' quotient graph from the element node graph `lower` (see
+    /// [`crate::assembly::DofMap::node_graph`]): a vertex per node with interior DOFs, which
+    /// the numbering gives consecutive interior indices in node order. Their couplings are
+    /// those of the original `K` (the spiders' transformation changes only the rows and
+    /// columns of their points, which are interface DOFs), so this is the graph METIS would
+    /// find in `K_ii`'s pattern. `None` if some node's interior DOFs are not consecutive
+    /// in node order (then the pattern's supervariables are ordered instead).
+    fn node_graph(
+        &self,
+        sys: &InterfaceSystem,
+        lower: &[Vec<u32>],
+    ) -> Option<(Vec<usize>, Vec<usize>, Vec<usize>)> {
+        let nn = lower.len();
+        let mut count = vec![0usize; nn];
+        let mut next = 0usize;
+        for (node, c) in count.iter_mut().enumerate() {
+            for k in 0..6 {
+                let Some(i) = sys.new_index_of_full(6 * node + k).map(|d| self.pos_i[d]) else {
+                    continue;
+                };
+                if i == usize::MAX {
+                    continue;
+                }
+                if i != next {
+                    return None;
+                }
+                next += 1;
+                *c += 1;
+            }
+        }
+        if next != self.interior.len() {
+            return None;
+        }
+        Some(quotient_graph_by(lower, |n| count[n]))
+    }
+
     fn interior_pattern(
         &self,
         a: SymbolicSparseColMatRef<'_, usize>,
@@ -293,6 +331,73 @@ pub fn interior_analysis(
         mp,
         &params.ordering,
     )?)
+}
+
+/// [`interior_analysis`] with `K`'s and `M`'s patterns made by `patterns` (the spiders'
+/// transformation of the assembler's pattern), and, for [`Ordering::Metis`], METIS on the
+/// interior's node graph ([`Numbering::node_graph`], from the elements) while they are made:
+/// the same order as METIS on `K_ii`'s pattern, without the pass over it that finds the
+/// supervariables, and started before the pattern is there (as `fem modal` does).
+///
+/// # Errors
+/// As [`interior_analysis`].
+fn interior_analysis_on_graph<P>(
+    sys: &InterfaceSystem,
+    model: &ShellModel,
+    patterns: P,
+    params: &EigenParams,
+) -> Result<ShiftedSymbolic, ReduceError>
+where
+    P: FnOnce() -> Option<(SymbolicSparseColMat<usize>, SymbolicSparseColMat<usize>)> + Send,
+{
+    let analyse = |k: SymbolicSparseColMatRef<'_, usize>, m: SymbolicSparseColMatRef<'_, usize>| {
+        interior_analysis(sys, k, m, params)
+    };
+    if !matches!(params.ordering, Ordering::Metis) {
+        return match patterns() {
+            Some((kp, mp)) => analyse(kp.as_ref(), mp.as_ref()),
+            None => analyse(sys.assembler.pattern(), sys.assembler.pattern()),
+        };
+    }
+    let num = Numbering::of(sys)?;
+    let t = Instant::now();
+    let (order, pats) = rayon::join(
+        || {
+            let lower = lower_node_graph(model);
+            num.node_graph(sys, &lower).map(|(start, ptr, adj)| {
+                (
+                    metis_nested_dissection_of_graph(&start, &ptr, adj),
+                    t.elapsed(),
+                )
+            })
+        },
+        || {
+            let pats = patterns();
+            let (k, m) = match &pats {
+                Some((kp, mp)) => (kp.as_ref(), mp.as_ref()),
+                None => (sys.assembler.pattern(), sys.assembler.pattern()),
+            };
+            let kp = num.interior_pattern(k);
+            let same = k.col_ptr() == m.col_ptr() && k.row_idx() == m.row_idx();
+            let mp = (!same).then(|| num.interior_pattern(m));
+            (kp, mp)
+        },
+    );
+    let (kp, mp) = pats;
+    let mp = mp.as_ref().map_or(kp.as_ref(), |p| p.as_ref());
+    match order {
+        Some((fwd, spent)) => Ok(ShiftedSymbolic::from_patterns_with_nd_order(
+            kp.as_ref(),
+            mp,
+            fwd?,
+            spent,
+        )?),
+        None => Ok(ShiftedSymbolic::from_patterns(
+            kp.as_ref(),
+            mp,
+            &params.ordering,
+        )?),
+    }
 }
 
 /// [`craig_bampton_with`], with the symbolic analysis of `K_ii` given ([`interior_analysis`])
@@ -803,13 +908,7 @@ pub fn reduce(
         || sys.assemble(model, opts.mass),
         || {
             let t = Instant::now();
-            let a = match sys.patterns() {
-                Some((kp, mp)) => interior_analysis(&sys, kp.as_ref(), mp.as_ref(), &opts.eigen),
-                None => {
-                    let p = sys.assembler.pattern();
-                    interior_analysis(&sys, p, p, &opts.eigen)
-                }
-            };
+            let a = interior_analysis_on_graph(&sys, model, || sys.patterns(), &opts.eigen);
             (a, t.elapsed().as_secs_f64())
         },
     );
@@ -975,4 +1074,54 @@ pub fn reduce(
         eigen: cb.eigen_info.clone(),
     };
     Ok((body, info))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::constraint::Fix;
+    use crate::eigen::metis::metis_nested_dissection;
+    use crate::element::{Material, ShellSection};
+    use crate::model::ShellModelBuilder;
+    use crate::reduce::InterfacePoint;
+
+    /// METIS on the interior's node graph orders `K_ii` exactly as METIS on its pattern's
+    /// supervariables, on the 2k cabinet with node interface points, a spider (whose slaves
+    /// leave the interior) and ground supports on all or chosen DOFs (nodes with fewer than
+    /// six interior DOFs).
+    #[test]
+    fn interior_node_graph_orders_as_the_pattern() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
+        let (mesh, _) = crate::io::msh::read_msh(&path).unwrap();
+        let model =
+            ShellModelBuilder::new(mesh, ShellSection::new(1e-3, Material::steel_reference()))
+                .build()
+                .unwrap();
+        // a spider at the centre of the top panel
+        let top = model.mesh.group("top").unwrap();
+        let mut c = nalgebra::Vector3::zeros();
+        for &n in &top.nodes {
+            c += model.mesh.nodes[n as usize].coords;
+        }
+        c /= top.nodes.len() as f64;
+        let pts = vec![
+            InterfacePoint::node("spring_top_left"),
+            InterfacePoint::node("damper_bottom_right"),
+            InterfacePoint::spider("hub", [c.x, c.y, c.z], 0.06),
+        ];
+        for ground in [vec!["feet"], vec!["feet:ux,uy,rz", "spring_top_right:uz"]] {
+            let ground: Vec<Fix> = ground.iter().map(|g| Fix::parse(g).unwrap()).collect();
+            let sys = InterfaceSystem::resolve(&model, &pts, &ground).unwrap();
+            let num = Numbering::of(&sys).unwrap();
+            let (start, ptr, adj) = num
+                .node_graph(&sys, &lower_node_graph(&model))
+                .expect("consecutive interior DOFs");
+            assert_eq!(*start.last().unwrap(), num.interior.len());
+            let on_graph = metis_nested_dissection_of_graph(&start, &ptr, adj).unwrap();
+            let (kp, _) = sys.patterns().expect("a spider transforms the pattern");
+            let on_pattern = metis_nested_dissection(num.interior_pattern(kp.as_ref()).as_ref());
+            assert_eq!(on_graph, on_pattern.unwrap(), "ground {ground:?}");
+        }
+    }
 }

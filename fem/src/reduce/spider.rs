@@ -429,6 +429,17 @@ impl InterfaceSystem {
                 .all(|(i, &k)| k as usize == i)
     }
 
+    /// The new index of the full DOF `6 · node + k`, or `None` when it has none (fixed by the
+    /// ground, inactive, or a spider's slave).
+    pub(crate) fn new_index_of_full(&self, full: usize) -> Option<usize> {
+        let f = *self.assembler.dofs.free.get(full)?;
+        if f == u32::MAX {
+            return None;
+        }
+        let n = self.new_of_free[f as usize];
+        (n != SLAVE).then_some(n as usize)
+    }
+
     /// The new DOF indices of the interface points (6 per point, in point order).
     pub fn boundary(&self) -> Vec<usize> {
         self.boundary_start.iter().flat_map(|&b| b..b + 6).collect()
