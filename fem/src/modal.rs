@@ -25,9 +25,6 @@ use crate::model::ShellModel;
 /// σ = −(2π f)², unless [`EigenParams::shift`] is given.
 pub const FREE_FREE_SHIFT_HZ: f64 = 1.0;
 
-/// Rigid-body modes of one free body in space (three translations, three rotations).
-const RIGID_BODY_MODES: usize = 6;
-
 /// Options of a modal analysis.
 #[derive(Debug, Clone)]
 pub struct ModalOptions {
@@ -297,14 +294,24 @@ pub fn modal_with_system(
         });
         params.require_definite = true;
     }
-    if free_free {
-        // The six rigid-body modes converge in the first steps and then hold six columns of
-        // the basis: size it as the solver's default (`4·nev + b`) with them counted in `nev`.
-        // On the 37k cabinet free–free: 2 thick restarts and 102 solves with the default 60
-        // columns, none and 96 with 84; Lanczos 2.73–3.91 s → 2.53–3.74 s (`fem modal`, four
-        // interleaved pairs); the basis holds 85 MB more.
-        let nev = params.n_modes + 7 + RIGID_BODY_MODES;
-        params.max_basis = params.max_basis.or(Some(4 * nev + params.block_size));
+    // Rigid-body motions about the centre of mass (the effective masses' reference too).
+    let com = model.centre_of_mass();
+    let dm = &sys.assembler.dofs;
+    let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let r_full = rigid_body_influence(&coords, [com.x, com.y, com.z]);
+    let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
+    if free_free && params.deflate.is_none() {
+        // A free structure's six rigid-body motions are null vectors of K (the elements
+        // are exact for rigid motion: see the rigid-body tests): the iteration runs
+        // M-orthogonal to them and reports them as the rigid-body modes (it finds them
+        // itself if they are not null vectors to the solver's tolerance). Before, the
+        // iteration found them and they held six columns of a wider basis: on the 37k
+        // cabinet 90 solves with 84 + 6 columns, now 83 with 72 + 6 (`5·nev + b`, as
+        // `fem reduce`'s) and no thick restart, 88 and one restart with the default 60 + 6
+        // (`fem modal`, one run each).
+        params.deflate = Some(r.clone());
+        let nev = params.n_modes + 7;
+        params.max_basis = params.max_basis.or(Some(5 * nev + params.block_size));
     }
     let solved = match &sys.analysis {
         Some(sym) => solve_sparse_with_symbolic(sym, sys.k(), sys.m(), &params),
@@ -333,11 +340,6 @@ pub fn modal_with_system(
     }
 
     // Effective masses about the centre of mass.
-    let com = model.centre_of_mass();
-    let dm = &sys.assembler.dofs;
-    let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
-    let r_full = rigid_body_influence(&coords, [com.x, com.y, com.z]);
-    let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
     let part = participation(sys.m(), sol.vectors.as_ref(), r.as_ref(), params.par)?;
     let total_mass = model.total_mass();
     let modes = (0..sol.eigenvalues.len())

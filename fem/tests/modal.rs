@@ -177,6 +177,8 @@ fn free_free_plate_six_rigid_modes_and_dense_agreement() {
         .unwrap();
         assert_eq!(r.n_rigid, 6, "triangles = {triangles}");
         assert_eq!(r.modes.len(), 14);
+        // the rigid-body motions were deflated, not iterated for
+        assert_eq!(r.solution_info.deflated, 6);
         let sys = assemble_system(&model, &[], MassKind::Consistent).unwrap();
         let dense = fem::eigen::solve_dense(
             sys.k(),
@@ -204,6 +206,74 @@ fn free_free_plate_six_rigid_modes_and_dense_agreement() {
             assert!((s - 1.0).abs() < 1e-9, "direction {d}: {s}");
         }
     }
+}
+
+/// Deflation of known null vectors (`EigenParams::deflate`) on a free plate: the six
+/// rigid-body motions, three of them only (the iteration finds the other three), and six
+/// vectors that are not null vectors (not deflated, the iteration finds all six) give the
+/// same elastic frequencies as the dense solver to 1e-9, six rigid-body modes and the Sturm
+/// count; a block with the wrong number of rows is refused.
+#[test]
+fn deflated_rigid_body_motions_give_the_dense_frequencies() {
+    let mesh = plate_mesh(6, 4, 0.6, 0.4, false);
+    let model = ShellModelBuilder::new(mesh, ShellSection::new(2e-3, Material::steel_reference()))
+        .build()
+        .unwrap();
+    let sys = assemble_system(&model, &[], MassKind::Consistent).unwrap();
+    let dm = &sys.assembler.dofs;
+    let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let r_full = fem::eigen::rigid_body_influence(&coords, [0.1, 0.3, -0.2]);
+    let r = fem::faer::Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
+    let base = fem::eigen::EigenParams {
+        n_modes: 8,
+        shift: Some(-1.0),
+        ..Default::default()
+    };
+    let dense = fem::eigen::solve_dense(sys.k(), sys.m(), &base).unwrap();
+    // rigid motions plus a bending shape: no longer null vectors
+    let bent = fem::faer::Mat::from_fn(r.nrows(), 6, |i, j| {
+        r[(i, j)]
+            + if dm.full[i] % 6 == 2 {
+                1e-2 * coords[dm.full[i] as usize / 6][0].powi(2)
+            } else {
+                0.0
+            }
+    });
+    for (label, deflate, deflated) in [
+        ("all six", r.clone(), 6),
+        ("translations", r.subcols(0, 3).to_owned(), 3),
+        ("not null", bent, 0),
+    ] {
+        let p = fem::eigen::EigenParams {
+            deflate: Some(deflate),
+            ..base.clone()
+        };
+        let s = fem::eigen::solve_sparse(sys.k(), sys.m(), &p).unwrap();
+        assert_eq!(s.info.deflated, deflated, "{label}");
+        assert_eq!(s.n_rigid, 6, "{label}");
+        assert_eq!(s.info.sturm_count, s.eigenvalues.len(), "{label}");
+        assert_eq!(s.eigenvalues.len(), dense.eigenvalues.len(), "{label}");
+        for (a, d) in s.frequencies_hz[6..].iter().zip(&dense.frequencies_hz[6..]) {
+            assert!((a - d).abs() <= 1e-9 * d, "{label}: {a} vs {d}");
+        }
+        // the modes are M-orthonormal, the rigid ones included
+        let mp = fem::eigen::sym_lower_mul(sys.m(), s.vectors.as_ref(), fem::faer::Par::Seq);
+        let g = s.vectors.transpose() * &mp;
+        let n = g.nrows();
+        let err = (&g - fem::faer::Mat::<f64>::identity(n, n)).norm_max();
+        assert!(err < 1e-9, "{label}: ΦᵀMΦ − I = {err:e}");
+    }
+    let wrong = fem::eigen::EigenParams {
+        deflate: Some(r.subrows(0, 12).to_owned()),
+        ..base.clone()
+    };
+    assert!(matches!(
+        fem::eigen::solve_sparse(sys.k(), sys.m(), &wrong),
+        Err(fem::eigen::EigenError::InvalidParameter {
+            name: "deflate",
+            ..
+        })
+    ));
 }
 
 /// The assembled mass matrix carries exactly ρ t A plus the point masses in each direction.

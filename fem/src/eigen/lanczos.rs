@@ -239,6 +239,8 @@ struct Ctx<'a, 'f> {
     m: SparseColMatRef<'a, usize, f64>,
     /// `M`'s node blocks, found once for the iteration's products.
     m_op: &'f SymLower<'a>,
+    /// The deflated null vectors `Q` (`M`-orthonormal) and `MQ`, projected out of every solve.
+    deflate: Option<(MatRef<'f, f64>, MatRef<'f, f64>)>,
     factor: &'f ShiftedFactor<'f>,
     par: Par,
     solves: usize,
@@ -252,6 +254,13 @@ impl Ctx<'_, '_> {
         let t = Instant::now();
         self.solves += x.ncols();
         self.factor.solve_in_place(x.rb_mut(), self.par);
+        if let Some((q, mq)) = self.deflate {
+            // x ← (I − Q Qᵀ M) x, twice: A⁻¹M maps span(Q) to itself, so the iteration
+            // stays in its M-orthogonal complement up to rounding, which this removes
+            for _ in 0..2 {
+                tall::project(q, mq, x.rb_mut());
+            }
+        }
         self.solve_time += t.elapsed();
     }
     /// `out = M x`, on rayon's column chunks whatever `par` (faer's own parallelism; see
@@ -651,9 +660,23 @@ where
     } else {
         SymLower::new(k.symbolic())
     };
+    let deflated = match &params.deflate {
+        Some(r) if r.nrows() != n => {
+            return Err(EigenError::InvalidParameter {
+                name: "deflate",
+                reason: format!("{} rows for a model of {n} DOFs", r.nrows()),
+            });
+        }
+        // vectors that are not null vectors (or not independent) are not deflated: the
+        // iteration then finds the rigid-body modes itself
+        Some(r) => deflation_basis(k, &k_op, m, &m_op, r.as_ref(), rigid_thr, scale),
+        None => None,
+    };
+    info.deflated = deflated.as_ref().map_or(0, |d| d.lambda.len());
     let mut ctx = Ctx {
         m,
         m_op: &m_op,
+        deflate: deflated.as_ref().map(|d| (d.q.as_ref(), d.mq.as_ref())),
         factor: &factor,
         par: params.par,
         solves: 0,
@@ -939,6 +962,24 @@ where
                 let guard = lam(sel[count]);
                 let top = *lambda.last().unwrap_or(&sigma);
                 let sigma_c = 0.5 * (top + guard);
+                // the deflated null vectors go first, as rigid-body modes
+                let (lambda, phi, res, n_rigid) = match &deflated {
+                    Some(d) => {
+                        let nd = d.lambda.len();
+                        let mut all = Mat::<f64>::zeros(n, nd + phi.ncols());
+                        all.subcols_mut(0, nd).copy_from(&d.q);
+                        all.subcols_mut(nd, phi.ncols()).copy_from(&phi);
+                        drop(phi);
+                        let cat = |a: &[f64], b: Vec<f64>| a.iter().copied().chain(b).collect();
+                        (
+                            cat(&d.lambda, lambda),
+                            all,
+                            cat(&d.residuals, res),
+                            n_rigid + nd,
+                        )
+                    }
+                    None => (lambda, phi, res, n_rigid),
+                };
                 info.iteration_time = t_iter.elapsed();
                 info.solves = ctx.solves;
                 info.matvecs = ctx.matvecs;
@@ -1055,6 +1096,43 @@ where
 
 /// Eigenvalues, `φ`, `Kφ` and `Mφ` of a Rayleigh–Ritz step.
 type RitzBlock = (Vec<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
+
+/// The deflated null vectors of [`EigenParams::deflate`] as modes: `M`-orthonormal and
+/// rotated to diagonalise `QᵀKQ` (a Rayleigh–Ritz step on their span), with `MQ`, the
+/// Rayleigh quotients and the residuals.
+struct Deflated {
+    q: Mat<f64>,
+    mq: Mat<f64>,
+    lambda: Vec<f64>,
+    residuals: Vec<f64>,
+}
+
+/// [`Deflated`] from the caller's vectors `r` (`n` rows), or `None` when their columns are
+/// not independent in the `M` inner product or a Rayleigh–Ritz pair on their span is not a
+/// null vector (`|λ|` above the rigid-body threshold, or a relative residual above 1e-8): an
+/// iteration run `M`-orthogonal to them could then skip a mode.
+fn deflation_basis(
+    k: SparseColMatRef<'_, usize, f64>,
+    k_op: &SymLower<'_>,
+    m: SparseColMatRef<'_, usize, f64>,
+    m_op: &SymLower<'_>,
+    r: MatRef<'_, f64>,
+    rigid_thr: f64,
+    scale: f64,
+) -> Option<Deflated> {
+    let (lambda, q, kq, mq) = rayleigh_ritz((k, k_op), (m, m_op), r.to_owned(), Par::Seq)?;
+    let residuals = residuals_from(kq.as_ref(), mq.as_ref(), &lambda, lambda.len(), scale);
+    let null = lambda
+        .iter()
+        .zip(&residuals)
+        .all(|(&l, &res)| l.abs() <= rigid_thr && res <= 1e-8);
+    null.then_some(Deflated {
+        q,
+        mq,
+        lambda,
+        residuals,
+    })
+}
 
 /// Rayleigh–Ritz on the span of `x`: M-orthonormalise (Cholesky of `XᵀMX`), solve the small
 /// symmetric problem `QᵀKQ u = λ u`, return the eigenvalues ascending, `φ = Q U`

@@ -226,6 +226,17 @@ pub struct EigenParams {
     /// is the Sturm check and `K − σ_c M` is not factored; otherwise (fewer reported: missed, or
     /// not asked for) the factored check decides. `s` must be finite. Default `None`.
     pub count_below: Option<(f64, usize)>,
+    /// Known null vectors of `K` (`n × r`, any basis of their span; `K x = 0` to rounding),
+    /// the rigid-body motions of a free structure: the iteration runs `M`-orthogonal to
+    /// their span and reports them, `M`-orthonormalised, as the first rigid-body modes, with
+    /// their Rayleigh quotients and residuals; a null vector the caller did not know of (a
+    /// second free part, a mechanism) is still found and reported rigid. The Sturm check
+    /// counts them among the eigenvalues below its shift. If a Rayleigh–Ritz pair on their
+    /// span is not a null vector (`|λ|` above the rigid-body threshold or a relative residual
+    /// above 1e-8) nothing is deflated and the iteration finds the rigid-body modes itself
+    /// ([`EigenInfo::deflated`] is then 0). Ignored by the dense solver, which finds them
+    /// anyway. Default `None`.
+    pub deflate: Option<Mat<f64>>,
 }
 
 impl Default for EigenParams {
@@ -248,6 +259,7 @@ impl Default for EigenParams {
             require_definite: false,
             seed: 0x5EED,
             count_below: None,
+            deflate: None,
         }
     }
 }
@@ -257,6 +269,8 @@ impl Default for EigenParams {
 pub struct EigenInfo {
     /// Lanczos block steps (each one block solve).
     pub iterations: usize,
+    /// Null vectors deflated from the iteration ([`EigenParams::deflate`]).
+    pub deflated: usize,
     /// Thick restarts.
     pub restarts: usize,
     /// Numeric factorisations (iteration shift, retries, Sturm check).
