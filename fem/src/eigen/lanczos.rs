@@ -48,6 +48,8 @@
 //! | block size 4 with the AVX-512 solve kernels (later session, quiet host) | fewer vectors | clamped: 70 instead of 90 solves, iteration 2.39–2.66 s against 2.90–3.08 s (three pairs); free–free 2.86–3.50 against 2.97–3.68 s; the 37k reduction and the 150k cabinet within noise: kept 6 (a block narrower than a multiplicity, such as the six rigid-body modes, leaves the rest to rounding) |
 //! | free–free basis sized with the six rigid-body modes counted in `nev` (`fem modal`, 84 instead of 60 columns; later session) | no thick restart | 37k free–free: 102 → 96 solves, restarts 2 → 0, Lanczos 2.73–3.91 → 2.53–3.74 s (four interleaved pairs), basis +85 MB |
 //! | Ritz refinement of the pairs above the residual target only, the others locked and the refined ones M-orthogonalised against them (later session) | fewer solves and products | 37k clamped: 90 → 87 solves (3 of 6 pairs refined) |
+//! | free–free: the rigid-body motions deflated ([`EigenParams::deflate`]), basis `5·nev + b` (later session, `fem modal --thickness 0.7mm`) | six fewer wanted pairs, a narrower basis | 90 → 83 solves, 84 + 6 → 72 + 6 columns, Lanczos within its spread (three pairs); with the rest of that session's work free–free 5.28–6.20 → 4.90–5.43 s |
+//! | `M·U` by the AVX-512F node-block kernel with the blocks kept ([`SymLower`], later session) | `M·U` 25–33 → ~10 ms | 13–14 ms on two cores; orthogonalisation 0.53–0.66 → 0.43–0.50 s (three pairs) |
 //! | shift inside the wanted cluster (`eigen_bench --shift-hz F`, one run each) | faster convergence | σ at 50 Hz: 66 solves, at 60.5 Hz (just above the 6th mode, 59.7 Hz): 78, against 90 at σ = 0; above the 6th mode the iteration's own inertia would be the Sturm count, one factorisation fewer. Not adopted: it needs an estimate of the 6th eigenvalue before the first factorisation |
 //!
 //! Craig–Bampton of `cabinet_10k` (58,944 interior DOFs, 20 fixed-interface modes at σ = 0,
@@ -264,7 +266,8 @@ impl Ctx<'_, '_> {
         self.solve_time += t.elapsed();
     }
     /// `out = M x`, on rayon's column chunks whatever `par` (faer's own parallelism; see
-    /// [`PAR_CHUNKED`]): on the 37k cabinet a 6-column `M·U` took 30 ms on one thread.
+    /// [`PAR_CHUNKED`]): on the 37k cabinet a 6-column `M·U` takes 13–14 ms on two cores
+    /// with the node blocks kept (30 ms on one thread with the row-major kernel).
     fn mul_m(&mut self, x: MatRef<'_, f64>, out: MatMut<'_, f64>) {
         self.matvecs += x.ncols();
         self.m_op.matmat(self.m, x, out, PAR_CHUNKED);
