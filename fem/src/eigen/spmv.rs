@@ -228,52 +228,57 @@ impl<'a> SymLower<'a> {
             unsafe { wide::accumulate::<W>(a, &self.group, xp, ldx, all, all, 0, n) };
             return;
         }
+        // the far rows j1..n of every chunk, column-major (n − j1) × W each, in one zeroed
+        // array kept on this thread (a fresh one faults in its pages on every product)
         let chunks = &self.chunks;
         let far_len: Vec<usize> = chunks.iter().map(|&(_, j1)| n - j1).collect();
-        let mut fars: Vec<Mat<f64>> = far_len.iter().map(|&l| Mat::zeros(l, W)).collect();
-        let far_views: Vec<wide::Cols> = fars
-            .iter_mut()
-            .zip(chunks)
-            .map(|(f, &(_, j1))| view(f.as_ptr_mut(), f.col_stride().unsigned_abs(), j1, n - j1))
-            .collect();
-        let yv = wide::Cols {
-            ptr: yp,
-            ld: ldy,
-            r0: 0,
-            rows: n,
-        };
-        let (xs, ldx) = (
-            wide::Cols {
-                ptr: xp.cast_mut(),
-                ld: ldx,
-                r0: 0,
-                rows: n,
-            },
-            ldx,
-        );
+        let total = far_len.iter().sum::<usize>() * W;
+        let mut fresh = Vec::new();
+        let mut kept = SCRATCH.with(|cell| {
+            cell.try_borrow_mut()
+                .ok()
+                .filter(|_| total <= SCRATCH_MAX)
+                .map(|mut s| std::mem::take(&mut s[2]))
+        });
+        let fs = kept.as_mut().unwrap_or(&mut fresh);
+        fs.clear();
+        fs.resize(total, 0.0);
+        let mut far_views = Vec::with_capacity(chunks.len());
+        let mut offset = 0;
+        for (&l, &(_, j1)) in far_len.iter().zip(chunks) {
+            far_views.push(view(fs[offset..].as_mut_ptr(), l, j1, l));
+            offset += l * W;
+        }
+        let xv = view(xp.cast_mut(), ldx, 0, n);
+        let yv = view(yp, ldy, 0, n);
         chunks
             .par_iter()
             .zip(&far_views)
             .for_each(|(&(j0, j1), &far)| {
-                let (xs, yv) = (&xs, &yv);
-                let own = wide::Cols {
-                    ptr: yv.ptr.wrapping_add(j0),
-                    ld: yv.ld,
-                    r0: j0,
-                    rows: j1 - j0,
-                };
+                let (xv, yv) = (&xv, &yv);
+                let own = view(yv.ptr.wrapping_add(j0), yv.ld, j0, j1 - j0);
                 // SAFETY: as above; the chunks write the disjoint rows j0..j1 of `out` and their
-                // own far buffers, and only read x
-                unsafe { wide::accumulate::<W>(a, &self.group, xs.ptr, ldx, own, far, j0, j1) };
+                // own far blocks, and only read x
+                unsafe { wide::accumulate::<W>(a, &self.group, xv.ptr, xv.ld, own, far, j0, j1) };
             });
         // out[j1_c ..] += far_c, in chunk order
-        for (f, &(_, j1)) in fars.iter().zip(chunks) {
+        let mut offset = 0;
+        for (&l, &(_, j1)) in far_len.iter().zip(chunks) {
             for c in 0..W {
-                let dst = out.rb_mut().col_mut(c).subrows_mut(j1, n - j1);
-                for (o, v) in dst.iter_mut().zip(f.col(c).iter()) {
+                let dst = out.rb_mut().col_mut(c).subrows_mut(j1, l);
+                let src = &fs[offset + c * l..offset + (c + 1) * l];
+                for (o, v) in dst.iter_mut().zip(src) {
                     *o += *v;
                 }
             }
+            offset += l * W;
+        }
+        if let Some(buf) = kept {
+            SCRATCH.with(|cell| {
+                if let Ok(mut s) = cell.try_borrow_mut() {
+                    s[2] = buf;
+                }
+            });
         }
     }
 
