@@ -1081,8 +1081,6 @@ mod tests {
     use super::*;
     use crate::constraint::Fix;
     use crate::eigen::metis::metis_nested_dissection;
-    use crate::element::{Material, ShellSection};
-    use crate::model::ShellModelBuilder;
     use crate::reduce::InterfacePoint;
 
     /// METIS on the interior's node graph orders `K_ii` exactly as METIS on its pattern's
@@ -1091,13 +1089,7 @@ mod tests {
     /// six interior DOFs).
     #[test]
     fn interior_node_graph_orders_as_the_pattern() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
-        let (mesh, _) = crate::io::msh::read_msh(&path).unwrap();
-        let model =
-            ShellModelBuilder::new(mesh, ShellSection::new(1e-3, Material::steel_reference()))
-                .build()
-                .unwrap();
+        let (model, _) = crate::reduce::spider::tests::cabinet_2k();
         // a spider at the centre of the top panel
         let top = model.mesh.group("top").unwrap();
         let mut c = nalgebra::Vector3::zeros();

@@ -482,14 +482,14 @@ impl InterfaceSystem {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::assembly::Operator;
     use crate::element::{Material, PointMass, ShellSection};
     use crate::model::ShellModelBuilder;
 
     /// The bundled 2k cabinet, 1 mm steel, and a small point mass.
-    fn cabinet_2k() -> (ShellModel, PointMass) {
+    pub(crate) fn cabinet_2k() -> (ShellModel, PointMass) {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../meshes/cabinet_2k.msh");
         let (mesh, _) = crate::io::msh::read_msh(&path).unwrap();
