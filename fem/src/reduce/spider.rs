@@ -296,8 +296,8 @@ impl InterfaceSystem {
     ) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
         let (k, m) = self.assembler.assemble_pair(model, mass);
         rayon::join(
-            || self.transform(&k, &[]),
-            || self.transform(&m, &self.point_masses),
+            || self.transform_owned(k, &[]),
+            || self.transform_owned(m, &self.point_masses),
         )
     }
 
@@ -352,8 +352,11 @@ impl InterfaceSystem {
         a: &SparseColMat<usize, f64>,
         extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
     ) -> SparseColMat<usize, f64> {
-        self.transform_identity(a, extra)
-            .unwrap_or_else(|| self.transform_triplets(a, extra))
+        if self.is_identity(a.ncols()) {
+            self.transform_owned(a.clone(), extra)
+        } else {
+            self.transform_triplets(a, extra)
+        }
     }
 
     /// [`Self::transform`] in general, by triplets.
@@ -396,28 +399,61 @@ impl InterfaceSystem {
             .expect("indices are within the new numbering")
     }
 
+    /// [`Self::transform`] of an assembled matrix that is not needed afterwards: when `T` is
+    /// the identity the blocks are added to `a` in place. (A copy of `K` and `M` there, pattern
+    /// and values, was 200 MB of fresh pages on the 37k cabinet, 7 % of `fem reduce`'s page
+    /// faults.)
+    fn transform_owned(
+        &self,
+        mut a: SparseColMat<usize, f64>,
+        extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
+    ) -> SparseColMat<usize, f64> {
+        if self.add_blocks_in_place(&mut a, extra) {
+            a
+        } else {
+            self.transform_triplets(&a, extra)
+        }
+    }
+
     /// [`Self::transform`] when there is no spider (no slave DOF): `T` is the identity, so
     /// `Tᵀ A T = A` with the 6×6 blocks added in place, without a triplet sort; `None` if
-    /// there are slaves or a block entry is not in the pattern of `A`.
+    /// `T` is not the identity or a block lies outside `a`'s pattern.
+    #[cfg(test)]
     fn transform_identity(
         &self,
         a: &SparseColMat<usize, f64>,
         extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
     ) -> Option<SparseColMat<usize, f64>> {
-        if !self.is_identity(a.ncols()) {
-            return None;
-        }
         let mut out = a.clone();
-        for (b, mm) in extra {
-            let pos = block_positions(out.symbolic(), *b)?;
-            let vals = out.val_mut();
+        self.add_blocks_in_place(&mut out, extra).then_some(out)
+    }
+
+    /// Adds the 6×6 blocks to `a` in place and returns `true` when `T` is the identity and
+    /// every block lies inside `a`'s pattern; otherwise leaves `a` untouched and returns
+    /// `false`.
+    fn add_blocks_in_place(
+        &self,
+        a: &mut SparseColMat<usize, f64>,
+        extra: &[(usize, nalgebra::SMatrix<f64, 6, 6>)],
+    ) -> bool {
+        if !self.is_identity(a.ncols()) {
+            return false;
+        }
+        let positions: Option<Vec<[[usize; 6]; 6]>> = (extra.iter())
+            .map(|&(b, _)| block_positions(a.symbolic(), b))
+            .collect();
+        let Some(positions) = positions else {
+            return false;
+        };
+        let vals = a.val_mut();
+        for ((_, mm), pos) in extra.iter().zip(&positions) {
             for c in 0..6 {
                 for r in c..6 {
                     vals[pos[c][r]] += mm[(r, c)];
                 }
             }
         }
-        Some(out)
+        true
     }
 
     /// Whether `T` is the identity on a matrix of `n_cols` columns: no spider, the new DOFs
@@ -549,6 +585,10 @@ pub(crate) mod tests {
             "the point masses were added: {added:e}"
         );
         assert_eq!(sys.m.val(), fast.val());
+        // the in-place path `assemble` takes gives the copy's values
+        let owned = sys.transform_owned(m0.clone(), &extra);
+        assert_eq!(owned.val(), fast.val());
+        assert_eq!(owned.symbolic().row_idx(), fs.row_idx());
     }
 
     /// The patterns that `reduce` analyses while K and M are assembled are those of the
