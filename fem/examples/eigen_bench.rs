@@ -1,13 +1,15 @@
 //! A/B timing of the sparse eigen-solver on a mesh (reference steel, 0.7 mm).
 //!
 //! `cargo run --release -p fem --example eigen_bench -- MESH [--fix GROUP] [--ordering metis|nd|node|amd|identity]
-//! [--block B] [--basis M] [--tol T] [--shift-hz F] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--solve-only] [--repeat R]]`
+//! [--block B] [--basis M] [--tol T] [--shift-hz F] [--rayon] [--modes N] [--split] [--factor-only [--no-split] [--solve-only] [--repeat R] [--cols C,...]]`
 //!
-//! `--factor-only --solve-only` skips the factorisation timings (one `LLᵀ` for the solves).
+//! `--factor-only --solve-only` skips the factorisation timings (one `LLᵀ` for the solves);
+//! `--cols 6` times only the solves with that many right-hand sides (default 1, 6, 12, 24).
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
 //! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
 //! medians of wall and process CPU time), with the factorisation split at the top separator
-//! (`ShiftedSymbolic::new_with_split`) and without it (`--no-split`: only without). Without
+//! (`ShiftedSymbolic::new_with_split`) and without it (`--no-split`: only without; `--split`:
+//! only with). Without
 //! `--factor-only`, `--split` / `--no-split` force the solver's factor split / unsplit
 //! (default: `solve_sparse`'s choice).
 use std::time::Instant;
@@ -53,7 +55,7 @@ fn main() {
             }
             "--factor-only" | "--no-split" | "--split" | "--solve-only" => {}
             "--shift-hz" => i += 1,
-            "--repeat" => i += 1,
+            "--repeat" | "--cols" => i += 1,
             "--rayon" => params.par = fem::faer::Par::rayon(0),
             a => panic!("unknown argument {a}"),
         }
@@ -86,6 +88,8 @@ fn main() {
             .map_or(3, |p| args[p + 1].parse().expect("repeat"));
         let modes: &[bool] = if args.iter().any(|a| a == "--no-split") {
             &[false]
+        } else if args.iter().any(|a| a == "--split") {
+            &[true]
         } else {
             &[false, true]
         };
@@ -153,6 +157,13 @@ fn cpu_seconds() -> f64 {
     (ticks(14) + ticks(15)) / 100.0
 }
 
+/// The value after `flag` on the command line, if given.
+fn args_value(flag: &str) -> Option<String> {
+    let args: Vec<String> = std::env::args().collect();
+    let p = args.iter().position(|a| a == flag)?;
+    args.get(p + 1).cloned()
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
@@ -215,7 +226,11 @@ fn factor_bench(
         .factor(k, m, 0.0, FactorKind::Llt, 1e-13, params.par)
         .expect("factor");
     let n = k.nrows();
-    for cols in [1, 6, 12, 24] {
+    // `--cols 6,8`: only these right-hand-side counts (for profiling one of them)
+    let cols_list: Vec<usize> = args_value("--cols").map_or(vec![1, 6, 12, 24], |v| {
+        v.split(',').map(|c| c.parse().expect("--cols")).collect()
+    });
+    for cols in cols_list {
         let b =
             fem::faer::Mat::<f64>::from_fn(n, cols, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
         let (mut wall, mut cpu) = (Vec::new(), Vec::new());
@@ -226,9 +241,11 @@ fn factor_bench(
             wall.push(t.elapsed().as_secs_f64());
             cpu.push(cpu_seconds() - c);
         }
+        let least = wall.iter().copied().fold(f64::INFINITY, f64::min);
         println!(
-            "  {cols}-column solve: wall {:.1} ms ({:.1} ms per vector), cpu {:.0} ms",
+            "  {cols}-column solve: wall {:.1} ms (least {:.1}; {:.1} ms per vector), cpu {:.0} ms",
             1e3 * median(wall.clone()),
+            1e3 * least,
             1e3 * median(wall) / cols as f64,
             1e3 * median(cpu)
         );

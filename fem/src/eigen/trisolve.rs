@@ -40,6 +40,15 @@
 //!   87 right-hand sides) from 1.69–2.11 to 1.52–1.61 s (three pairs, loaded host). With 1
 //!   or 2 right-hand sides the register is mostly empty and the column kernels stay faster
 //!   (48 against 67 ms for one). Software prefetching of the panel columns gained nothing.
+//! - The row kernels solve a panel's own triangle by groups of 8 columns: the group's 8 × 8
+//!   block, then the top rows below it in one sweep with the group's 8 columns held in
+//!   registers (forward), or the rows below dotted into 8 independent sums (backward). Column
+//!   by column, the forward updates went through memory and the backward sums were chains of
+//!   `nc` dependent FMAs: on the Zen 5 host of a later session, a third of each kernel's
+//!   samples sat in those two loops (`perf annotate`). The 6-column split solve of the 37k
+//!   cabinet on one thread, both binaries running at once on the two cores so the host's drift
+//!   hits both: 135–139 → 119–125 ms (least of 20, three runs; `RAYON_NUM_THREADS=1
+//!   eigen_bench meshes/cabinet_37k.msh --fix feet --factor-only --split --solve-only --cols 6`).
 //!
 //! Measured on the 37k cabinet (`eigen_bench meshes/cabinet_37k.msh --fix feet --factor-only
 //! --split --solve-only --repeat 7`, two interleaved pairs against faer's kernels per
@@ -442,46 +451,49 @@ mod rows {
     /// The forward step of one panel (see [`super::forward`]); the caller checked
     /// [`takes`].
     pub(super) fn forward(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>) {
-        check(pan, b);
+        let rows = check(pan, b);
         #[cfg(not(target_arch = "x86_64"))]
         unreachable!("`check` asserts AVX-512F");
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX-512F is available (asserted by `check`); `check` asserted
-        // that every row the kernel touches lies in `b.x` and that the panel holds nr × nc
-        // values.
+        // SAFETY: AVX-512F is available (asserted by `check`); `check` asserted that the
+        // panel's own rows lie in `b.x` (`rows` of them) and that the panel holds nr × nc
+        // values; the kernels check each pattern row against `rows`.
         unsafe {
             if b.ld == MAX_RHS {
-                avx512::forward::<true>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+                avx512::forward::<true>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld, rows)
             } else {
-                avx512::forward::<false>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+                avx512::forward::<false>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld, rows)
             }
         }
     }
 
     /// The backward step of one panel (see [`super::backward`]); as [`forward`].
     pub(super) fn backward(pan: &Panel<'_>, unit: bool, b: &mut Block<'_>) {
-        check(pan, b);
+        let rows = check(pan, b);
         #[cfg(not(target_arch = "x86_64"))]
         unreachable!("`check` asserts AVX-512F");
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as in `forward`.
         unsafe {
             if b.ld == MAX_RHS {
-                avx512::backward::<true>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+                avx512::backward::<true>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld, rows)
             } else {
-                avx512::backward::<false>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld)
+                avx512::backward::<false>(pan, unit, b.x.as_mut_ptr(), b.k, b.ld, rows)
             }
         }
     }
 
     /// The bounds the kernels rely on, and the instruction set (`forward` and `backward` are
-    /// safe functions: on a processor without AVX-512F they panic here).
-    fn check(pan: &Panel<'_>, b: &Block<'_>) {
+    /// safe functions: on a processor without AVX-512F they panic here). Returns the block's
+    /// row count, against which the kernels check each pattern row as they read it (a
+    /// separate pass over the pattern here cost 3 % of the solve's samples).
+    fn check(pan: &Panel<'_>, b: &Block<'_>) -> usize {
         assert!(available(), "the row kernels need AVX-512F");
         assert!((1..=MAX_RHS).contains(&b.k) && (b.ld == b.k || b.ld == MAX_RHS));
         assert!(pan.vals.len() >= pan.nr * pan.nc && pan.nr == pan.nc + pan.pattern.len());
         let rows = b.x.len() / b.ld;
-        assert!(pan.first + pan.nc <= rows && pan.pattern.iter().all(|&r| r < rows));
+        assert!(pan.first + pan.nc <= rows);
+        rows
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -541,8 +553,9 @@ mod rows {
         }
 
         /// # Safety
-        /// AVX-512F; rows `first..first + nc` and the pattern rows of `x` (stride `ld`, `k`
-        /// values, `ld = 8` if `FULL`) valid; `pan.vals` holds `nr × nc` values.
+        /// AVX-512F; `x` holds `rows` rows (stride `ld`, `k` values, `ld = 8` if `FULL`),
+        /// `first + nc ≤ rows`; `pan.vals` holds `nr × nc` values. (Pattern rows at or past
+        /// `rows` panic before they are touched.)
         #[target_feature(enable = "avx512f")]
         pub(super) unsafe fn forward<const FULL: bool>(
             pan: &Panel<'_>,
@@ -550,6 +563,7 @@ mod rows {
             x: *mut f64,
             k: usize,
             ld: usize,
+            rows: usize,
         ) {
             let (nc, nr) = (pan.nc, pan.nr);
             let m = ((1u32 << k) - 1) as __mmask8;
@@ -561,19 +575,31 @@ mod rows {
                 for (a, ta) in t.iter_mut().enumerate() {
                     *ta = load::<FULL>(x.add((pan.first + a) * ld), m);
                 }
-                // the triangle: column a eliminates rows a+1.. of the top
-                for a in 0..nc {
-                    let col = v.add(a * nr);
-                    let ta = if unit {
-                        t[a]
-                    } else {
-                        _mm512_div_pd(t[a], _mm512_set1_pd(*col.add(a)))
-                    };
-                    t[a] = ta;
-                    for (bb, tb) in t.iter_mut().enumerate().skip(a + 1) {
-                        *tb = _mm512_fnmadd_pd(_mm512_set1_pd(*col.add(bb)), ta, *tb);
+                // the triangle by groups of 8 columns: each group's 8 × 8 diagonal block, then
+                // the top rows below it updated by the group at once (8 FMAs per row held in
+                // a register; column by column each of the nc²/2 updates went through memory,
+                // a third of this kernel's time on the 37k cabinet)
+                let mut g = 0;
+                while g < nc {
+                    let q = (nc - g).min(8);
+                    for a in g..g + q {
+                        let col = v.add(a * nr);
+                        let ta = if unit {
+                            t[a]
+                        } else {
+                            _mm512_div_pd(t[a], _mm512_set1_pd(*col.add(a)))
+                        };
+                        t[a] = ta;
+                        for (bb, tb) in t.iter_mut().enumerate().take(g + q).skip(a + 1) {
+                            *tb = _mm512_fnmadd_pd(_mm512_set1_pd(*col.add(bb)), ta, *tb);
+                        }
+                        store::<FULL>(x.add((pan.first + a) * ld), m, ta);
                     }
-                    store::<FULL>(x.add((pan.first + a) * ld), m, ta);
+                    // only a last group can be narrower than 8, and nothing lies below it
+                    if g + q < nc {
+                        top_fwd_group(t, g, v, nr);
+                    }
+                    g += q;
                 }
                 let mut g = 0;
                 while g < nc {
@@ -582,17 +608,62 @@ mod rows {
                     let tg = &t[g..g + q];
                     let p = pan.pattern;
                     match q {
-                        8 => fwd_group::<8, FULL>(tg, cols, p, x, ld, m),
-                        7 => fwd_group::<7, FULL>(tg, cols, p, x, ld, m),
-                        6 => fwd_group::<6, FULL>(tg, cols, p, x, ld, m),
-                        5 => fwd_group::<5, FULL>(tg, cols, p, x, ld, m),
-                        4 => fwd_group::<4, FULL>(tg, cols, p, x, ld, m),
-                        3 => fwd_group::<3, FULL>(tg, cols, p, x, ld, m),
-                        2 => fwd_group::<2, FULL>(tg, cols, p, x, ld, m),
-                        _ => fwd_group::<1, FULL>(tg, cols, p, x, ld, m),
+                        8 => fwd_group::<8, FULL>(tg, cols, p, x, ld, m, rows),
+                        7 => fwd_group::<7, FULL>(tg, cols, p, x, ld, m, rows),
+                        6 => fwd_group::<6, FULL>(tg, cols, p, x, ld, m, rows),
+                        5 => fwd_group::<5, FULL>(tg, cols, p, x, ld, m, rows),
+                        4 => fwd_group::<4, FULL>(tg, cols, p, x, ld, m, rows),
+                        3 => fwd_group::<3, FULL>(tg, cols, p, x, ld, m, rows),
+                        2 => fwd_group::<2, FULL>(tg, cols, p, x, ld, m, rows),
+                        _ => fwd_group::<1, FULL>(tg, cols, p, x, ld, m, rows),
                     }
                     g += q;
                 }
+            }
+        }
+
+        /// `t[r] −= Σ_a L[r, g + a] t[g + a]` over the top rows `r ≥ g + 8` of a panel of `nr`
+        /// rows, for the 8 columns from `g` (values at `v`, column-major).
+        ///
+        /// # Safety
+        /// AVX-512F; `v` holds the panel's columns `g..g + 8` of `nr ≥ t.len()` rows each.
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        unsafe fn top_fwd_group(t: &mut [__m512d], g: usize, v: *const f64, nr: usize) {
+            let tv: [__m512d; 8] = std::array::from_fn(|a| t[g + a]);
+            // SAFETY: as the caller guarantees, every row r < t.len() ≤ nr of the 8 columns.
+            unsafe {
+                let lp: [*const f64; 8] = std::array::from_fn(|a| v.add((g + a) * nr));
+                for (r, tr) in t.iter_mut().enumerate().skip(g + 8) {
+                    let mut acc = *tr;
+                    for a in 0..8 {
+                        acc = _mm512_fnmadd_pd(_mm512_set1_pd(*lp[a].add(r)), tv[a], acc);
+                    }
+                    *tr = acc;
+                }
+            }
+        }
+
+        /// `t[g + a] −= Σ_r L[r, g + a] t[r]` over the top rows `r ≥ g + 8`, for the 8 columns
+        /// from `g` (as [`top_fwd_group`], transposed).
+        ///
+        /// # Safety
+        /// As [`top_fwd_group`].
+        #[target_feature(enable = "avx512f")]
+        #[inline]
+        unsafe fn top_bwd_group(t: &mut [__m512d], g: usize, v: *const f64, nr: usize) {
+            let mut s = [_mm512_setzero_pd(); 8];
+            // SAFETY: as in `top_fwd_group`.
+            unsafe {
+                let lp: [*const f64; 8] = std::array::from_fn(|a| v.add((g + a) * nr));
+                for (r, &tr) in t.iter().enumerate().skip(g + 8) {
+                    for a in 0..8 {
+                        s[a] = _mm512_fmadd_pd(_mm512_set1_pd(*lp[a].add(r)), tr, s[a]);
+                    }
+                }
+            }
+            for a in 0..8 {
+                t[g + a] = _mm512_sub_pd(t[g + a], s[a]);
             }
         }
 
@@ -610,12 +681,14 @@ mod rows {
             x: *mut f64,
             ld: usize,
             m: __mmask8,
+            rows: usize,
         ) {
             let tv: [__m512d; G] = std::array::from_fn(|a| t[a]);
             let lp: [*const f64; G] = std::array::from_fn(cols);
             // SAFETY: as in `forward`.
             unsafe {
                 for (i, &r) in pattern.iter().enumerate() {
+                    assert!(r < rows, "pattern row {r} outside the block's {rows} rows");
                     let p = x.add(r * ld);
                     let mut acc = load::<FULL>(p, m);
                     for a in 0..G {
@@ -635,6 +708,7 @@ mod rows {
             x: *mut f64,
             k: usize,
             ld: usize,
+            rows: usize,
         ) {
             let (nc, nr) = (pan.nc, pan.nr);
             let m = ((1u32 << k) - 1) as __mmask8;
@@ -650,14 +724,14 @@ mod rows {
                     let tg = &mut t[g..g + q];
                     let p = pan.pattern;
                     match q {
-                        8 => bwd_group::<8, FULL>(tg, cols, p, x, ld, m),
-                        7 => bwd_group::<7, FULL>(tg, cols, p, x, ld, m),
-                        6 => bwd_group::<6, FULL>(tg, cols, p, x, ld, m),
-                        5 => bwd_group::<5, FULL>(tg, cols, p, x, ld, m),
-                        4 => bwd_group::<4, FULL>(tg, cols, p, x, ld, m),
-                        3 => bwd_group::<3, FULL>(tg, cols, p, x, ld, m),
-                        2 => bwd_group::<2, FULL>(tg, cols, p, x, ld, m),
-                        _ => bwd_group::<1, FULL>(tg, cols, p, x, ld, m),
+                        8 => bwd_group::<8, FULL>(tg, cols, p, x, ld, m, rows),
+                        7 => bwd_group::<7, FULL>(tg, cols, p, x, ld, m, rows),
+                        6 => bwd_group::<6, FULL>(tg, cols, p, x, ld, m, rows),
+                        5 => bwd_group::<5, FULL>(tg, cols, p, x, ld, m, rows),
+                        4 => bwd_group::<4, FULL>(tg, cols, p, x, ld, m, rows),
+                        3 => bwd_group::<3, FULL>(tg, cols, p, x, ld, m, rows),
+                        2 => bwd_group::<2, FULL>(tg, cols, p, x, ld, m, rows),
+                        _ => bwd_group::<1, FULL>(tg, cols, p, x, ld, m, rows),
                     }
                     g += q;
                 }
@@ -665,18 +739,34 @@ mod rows {
                     let y = load::<FULL>(x.add((pan.first + a) * ld), m);
                     *ta = _mm512_sub_pd(y, *ta);
                 }
-                // the transposed triangle, from the last column
-                for a in (0..nc).rev() {
-                    let col = v.add(a * nr);
-                    let mut s = t[a];
-                    for (bb, &tb) in t.iter().enumerate().skip(a + 1) {
-                        s = _mm512_fnmadd_pd(_mm512_set1_pd(*col.add(bb)), tb, s);
+                // the transposed triangle by groups of 8 columns from the last: the rows below
+                // a group (solved already) dotted with its 8 columns at once (8 independent
+                // sums; column by column one sum's chain of nc FMAs was bound by their
+                // latency), then the group's 8 × 8 diagonal block from its last column
+                let last = nc.div_ceil(8).saturating_sub(1) * 8;
+                let mut g = last;
+                loop {
+                    let q = (nc - g).min(8);
+                    // only the last group can be narrower than 8, and nothing lies below it
+                    if g + q < nc {
+                        top_bwd_group(t, g, v, nr);
                     }
-                    if !unit {
-                        s = _mm512_div_pd(s, _mm512_set1_pd(*col.add(a)));
+                    for a in (g..g + q).rev() {
+                        let col = v.add(a * nr);
+                        let mut s = t[a];
+                        for (bb, &tb) in t.iter().enumerate().take(g + q).skip(a + 1) {
+                            s = _mm512_fnmadd_pd(_mm512_set1_pd(*col.add(bb)), tb, s);
+                        }
+                        if !unit {
+                            s = _mm512_div_pd(s, _mm512_set1_pd(*col.add(a)));
+                        }
+                        t[a] = s;
+                        store::<FULL>(x.add((pan.first + a) * ld), m, s);
                     }
-                    t[a] = s;
-                    store::<FULL>(x.add((pan.first + a) * ld), m, s);
+                    if g == 0 {
+                        break;
+                    }
+                    g -= 8;
                 }
             }
         }
@@ -694,12 +784,14 @@ mod rows {
             x: *const f64,
             ld: usize,
             m: __mmask8,
+            rows: usize,
         ) {
             let mut s = [_mm512_setzero_pd(); G];
             let lp: [*const f64; G] = std::array::from_fn(cols);
             // SAFETY: as in `forward`.
             unsafe {
                 for (i, &r) in pattern.iter().enumerate() {
+                    assert!(r < rows, "pattern row {r} outside the block's {rows} rows");
                     let xv = load::<FULL>(x.add(r * ld), m);
                     for a in 0..G {
                         s[a] = _mm512_fmadd_pd(_mm512_set1_pd(*lp[a].add(i)), xv, s[a]);
