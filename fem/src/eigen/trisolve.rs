@@ -1554,6 +1554,43 @@ mod tests {
         check(&sn, 46, &[1, 2, 5, 6, 12, 13, 20]);
     }
 
+    /// A pattern row outside the block ends in a panic, not in a write past it (the row
+    /// kernels check each pattern row as they read it).
+    #[test]
+    fn row_kernels_refuse_a_pattern_row_outside_the_block() {
+        if !rows::takes(6) {
+            return; // no AVX-512F here: the column kernels index safely
+        }
+        // one supernode of 2 columns whose pattern names row 9 of a 4-row block
+        let (begin, end, n_pattern, row_ptr, val_ptr) = ([0], [2], [1], [0, 1], [0]);
+        let (pattern, values) = ([9usize], [2.0, 0.1, 0.2, 0.0, 2.0, 0.3]);
+        let p = Panels {
+            begin: &begin,
+            end: &end,
+            row_ptr: &row_ptr,
+            val_ptr: &val_ptr,
+            n_pattern: &n_pattern,
+            rows: &pattern,
+            values: &values,
+        };
+        for forward_pass in [true, false] {
+            let mut x = vec![1.0; 4 * 8];
+            let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let mut b = Block {
+                    x: &mut x,
+                    k: 6,
+                    ld: 8,
+                };
+                if forward_pass {
+                    rows::forward(&p.panel(0), false, &mut b);
+                } else {
+                    rows::backward(&p.panel(0), false, &mut b);
+                }
+            }));
+            assert!(caught.is_err(), "forward {forward_pass}: no panic");
+        }
+    }
+
     #[test]
     fn panels_wider_than_the_row_kernels_stack_match_dense_substitution() {
         // a 70-column panel (its top rows on the heap in the row kernels) above a root of 9;
