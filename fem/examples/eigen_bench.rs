@@ -6,7 +6,7 @@
 //! `--factor-only --solve-only` skips the factorisation timings (one `LLᵀ` for the solves);
 //! `--cols 6` times only the solves with that many right-hand sides (default 1, 6, 12, 24).
 //! `--factor-only` times the symbolic analysis, then each factorisation (LLᵀ at 0, LBLᵀ and
-//! LDLᵀ at the Sturm-like shift 1.006e4) and one 6-column solve, `R` times each (default 3;
+//! LDLᵀ at the Sturm-like shift 1.006e4) and the solves, `R` times each (default 3;
 //! medians of wall and process CPU time), with the factorisation split at the top separator
 //! (`ShiftedSymbolic::new_with_split`) and without it (`--no-split`: only without; `--split`:
 //! only with). Without
@@ -76,16 +76,13 @@ fn main() {
         params.shift = Some(0.0);
         params.require_definite = true;
     }
-    if let Some(p) = args.iter().position(|a| a == "--shift-hz") {
-        let w = 2.0 * std::f64::consts::PI * args[p + 1].parse::<f64>().expect("shift");
+    if let Some(f) = args_value("--shift-hz") {
+        let w = 2.0 * std::f64::consts::PI * f.parse::<f64>().expect("shift");
         params.shift = Some(w * w);
         params.require_definite = false;
     }
     if args.iter().any(|a| a == "--factor-only") {
-        let repeat: usize = args
-            .iter()
-            .position(|a| a == "--repeat")
-            .map_or(3, |p| args[p + 1].parse().expect("repeat"));
+        let repeat: usize = args_value("--repeat").map_or(3, |r| r.parse().expect("repeat"));
         let modes: &[bool] = if args.iter().any(|a| a == "--no-split") {
             &[false]
         } else if args.iter().any(|a| a == "--split") {
