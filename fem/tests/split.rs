@@ -524,3 +524,59 @@ fn loose_tolerance_refinement_keeps_the_modes_and_their_m_orthonormality() {
         assert!(err <= 1e-13, "tolerance {tolerance:e}: ΦᵀMΦ − I = {err:e}");
     }
 }
+
+#[test]
+fn side_job_runs_once_beside_a_split_factorisation_and_never_unsplit() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering as AtomicOrdering};
+    let (k, m) = grid(14, 12, 3);
+    let (split, plain) = split_and_plain(&k, &m, &Ordering::Metis);
+    assert!(split.split_sizes().is_some());
+    for (sym, expected) in [(&split, 1), (&plain, 0)] {
+        let calls = AtomicUsize::new(0);
+        let side = |_: &AtomicBool| {
+            calls.fetch_add(1, AtomicOrdering::Relaxed);
+        };
+        let f = sym
+            .factor_with_side(
+                k.as_ref(),
+                m.as_ref(),
+                0.0,
+                FactorKind::Llt,
+                1e-13,
+                Par::Seq,
+                &side,
+            )
+            .unwrap();
+        assert_eq!(f.is_split(), expected == 1);
+        assert_eq!(calls.load(AtomicOrdering::Relaxed), expected);
+    }
+}
+
+#[test]
+fn a_prefaulted_basis_of_any_size_leaves_the_modes_bit_for_bit() {
+    use std::sync::atomic::AtomicBool;
+    let (k, m) = grid(14, 12, 3);
+    let split =
+        ShiftedSymbolic::new_with_split(k.as_ref(), m.as_ref(), &Ordering::Metis, Some(0)).unwrap();
+    let params = EigenParams {
+        n_modes: 6,
+        shift: Some(0.0),
+        require_definite: true,
+        ..Default::default()
+    };
+    let solve = || solve_sparse_with_symbolic(&split, k.as_ref(), m.as_ref(), &params).unwrap();
+    // the solve's own prefault beside its factorisation
+    let reference = solve();
+    let bigger = EigenParams {
+        n_modes: 20,
+        ..params.clone()
+    };
+    for (p, stop) in [(&params, false), (&params, true), (&bigger, false)] {
+        // a whole basis, none of its columns (capacity only), one too wide
+        split.prefault_basis(p, &AtomicBool::new(stop));
+        let s = solve();
+        assert_eq!(s.eigenvalues, reference.eigenvalues, "stop {stop}");
+        assert_eq!(s.vectors, reference.vectors, "stop {stop}");
+        assert_eq!(s.info.solves, reference.info.solves);
+    }
+}

@@ -28,7 +28,8 @@
 //!   dissections; AMD orders inside it) the symbolic factor of the whole `A` is only built
 //!   should a factorisation fall back to the unsplit path.
 
-use std::sync::OnceLock;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
+use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -43,9 +44,13 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{
     Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef,
 };
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Conj, Mat, MatMut, Par, Side};
 
-use super::EigenError;
+use super::{EigenError, EigenParams};
+
+/// Work run beside a split factorisation ([`ShiftedSymbolic::factor_with_side`]); its argument
+/// turns true when the other half is done.
+pub type SideJob<'a> = &'a (dyn Fn(&std::sync::atomic::AtomicBool) + Sync);
 
 #[path = "split.rs"]
 mod split;
@@ -154,6 +159,9 @@ pub struct ShiftedSymbolic {
     n_supernodes: usize,
     time: Duration,
     split: Option<split::SplitSymbolic>,
+    /// A zero-filled Lanczos basis `V`, `W` made ahead of its solve by
+    /// [`Self::prefault_basis`] (its columns' first touches in a core's idle time).
+    basis: Mutex<Option<(Mat<f64>, Mat<f64>)>>,
 }
 
 fn check_lower(
@@ -527,16 +535,55 @@ impl ShiftedSymbolic {
             n_supernodes,
             time: t0.elapsed(),
             split,
+            basis: Mutex::new(None),
         })
     }
 
     /// Frees the value buffers that dropped factorisations left for the next one (the split
     /// halves' factors, 424 MB on the 37k cabinet; reusing them saves their first-touch page
-    /// faults). Call it when no further factorisation follows.
+    /// faults), and a prefaulted Lanczos basis no solve took. Call it when no further
+    /// factorisation follows.
     pub fn release_buffers(&self) {
         if let Some(sp) = &self.split {
             sp.release();
         }
+        drop(self.take_basis());
+    }
+
+    /// Makes the zero-filled basis `V`, `W` of the next Lanczos solve with `params` on this
+    /// analysis, two columns at a time until `stop` turns true (the columns not reached are
+    /// reserved, untouched, and filled by the solve). Meant as the `side` job of
+    /// [`Self::factor_with_side`]: the first touches of the basis' pages (234 MB on the 37k
+    /// cabinet, 0.09 s on one thread) then fall in the idle time of the core whose half is
+    /// factored first. A solve whose basis has another size reallocates it. The basis
+    /// assumes no eigenvalue below the shift (a definite shift), as the iteration's own
+    /// factorisation at σ = 0 or below the rigid-body modes has.
+    pub fn prefault_basis(&self, params: &EigenParams, stop: &AtomicBool) {
+        let n = self.n;
+        let Ok((b, mcap)) = super::lanczos::basis_size(n, params, 0) else {
+            return;
+        };
+        let cols = mcap + b;
+        let Ok(mut slot) = self.basis.lock() else {
+            return;
+        };
+        if slot.is_some() {
+            return;
+        }
+        let mut v = Mat::<f64>::with_capacity(n, cols);
+        let mut w = Mat::<f64>::with_capacity(n, cols);
+        let mut c = 0;
+        while c < cols && !stop.load(AtomicOrdering::Acquire) {
+            c = (c + 2).min(cols);
+            v.resize_with(n, c, |_, _| 0.0);
+            w.resize_with(n, c, |_, _| 0.0);
+        }
+        *slot = Some((v, w));
+    }
+
+    /// The basis [`Self::prefault_basis`] made, if any.
+    pub(super) fn take_basis(&self) -> Option<(Mat<f64>, Mat<f64>)> {
+        self.basis.lock().ok().and_then(|mut s| s.take())
     }
 
     /// faer's symbolic Cholesky of the whole `K − σM` (computed on first use when the
@@ -689,6 +736,29 @@ impl ShiftedSymbolic {
         pivot_tolerance: f64,
         par: Par,
     ) -> Result<ShiftedFactor<'_>, EigenError> {
+        self.factor_with_side(k, m, sigma, kind, pivot_tolerance, par, &|_| {})
+    }
+
+    /// As [`Self::factor`], and `side` runs on the core of the split half that finishes
+    /// first, while the other half is still being factored (a flag it is given turns true
+    /// when that one is done; `side` should then return soon). The caller's use: the Lanczos
+    /// basis' first touches (`fem modal` on the 37k cabinet: 234 MB of fresh pages, 0.09 s on
+    /// one thread) in a core's idle time instead of after the factorisation.
+    /// Without a split `side` is not run.
+    ///
+    /// # Errors
+    /// As [`Self::factor`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn factor_with_side(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        sigma: f64,
+        kind: FactorKind,
+        pivot_tolerance: f64,
+        par: Par,
+        side: SideJob<'_>,
+    ) -> Result<ShiftedFactor<'_>, EigenError> {
         let t0 = Instant::now();
         // K − σM on the union pattern. On a pattern shared by K and M its values are
         // `k − σm` entry by entry: the split factorisation computes them where it reads them,
@@ -730,6 +800,7 @@ impl ShiftedSymbolic {
                 kind,
                 pivot_tolerance,
                 par,
+                side,
             )?;
             if let split::SplitOutcome::Done(sf) = out {
                 return Ok(ShiftedFactor {

@@ -67,13 +67,14 @@
 //! | block size 8 / 10 / 12 | fewer passes over L | 168 / 190 / 212 solves, no faster: kept 6 |
 //! | Ritz refinement of the pairs above the residual target only (3 of 20 on the 37k; later session, `reduce_bench meshes/cabinet_37k.msh`) | −17 solves | 37k: 146 → 129 right-hand sides, iteration 4.46–4.72 → 3.78–4.34 s, Ritz phase 0.68–0.80 → 0.44–0.49 s (three interleaved pairs) |
 
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use faer::reborrow::{IntoConst, Reborrow, ReborrowMut};
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, MatMut, MatRef, Par, Side};
 
-use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic};
+use super::factor::{FactorKind, ShiftedFactor, ShiftedSymbolic, SideJob};
 use super::spmv::{PAR_CHUNKED, SymLower};
 use super::tall;
 use super::{EigenError, EigenInfo, EigenParams, EigenSolution, spectral_scale, to_hz};
@@ -157,26 +158,29 @@ fn factor_at<'s>(
     sigma: f64,
     params: &EigenParams,
     info: &mut EigenInfo,
+    side: SideJob<'_>,
 ) -> Result<ShiftedFactor<'s>, EigenError> {
     info.factorizations += 1;
     let t = Instant::now();
-    let r = match sym.factor(
+    let r = match sym.factor_with_side(
         k,
         m,
         sigma,
         FactorKind::Llt,
         params.pivot_tolerance,
         params.par,
+        side,
     ) {
         Err(EigenError::NotPositiveDefinite { .. }) if !params.require_definite => {
             info.factorizations += 1;
-            sym.factor(
+            sym.factor_with_side(
                 k,
                 m,
                 sigma,
                 params.indefinite_factor,
                 params.pivot_tolerance,
                 params.par,
+                side,
             )
         }
         r => r,
@@ -600,6 +604,32 @@ where
 /// Maximum number of restarts from scratch after a failed Sturm check.
 pub const STURM_RETRIES: usize = 2;
 
+/// Block size `b` and basis columns `mcap` (a multiple of `b`) for `n` DOFs with
+/// `nu_sigma` eigenvalues below the shift.
+pub(super) fn basis_size(
+    n: usize,
+    params: &EigenParams,
+    nu_sigma: usize,
+) -> Result<(usize, usize), EigenError> {
+    let b = params.block_size.min(n / 4).max(1);
+    let nev0 = params.n_modes + 7 + nu_sigma;
+    if nev0 + 2 * b > n {
+        return Err(EigenError::TooFewDofs {
+            n,
+            wanted: nev0 + 2 * b,
+        });
+    }
+    let mut mcap = params
+        .max_basis
+        .unwrap_or((4 * nev0 + b).max(nev0 + 3 * b))
+        .max(nev0 + 2 * b);
+    mcap = mcap.div_ceil(b) * b;
+    if mcap + b > n {
+        mcap = ((n - b) / b) * b;
+    }
+    Ok((b, mcap))
+}
+
 /// One solve; `spent` accumulates the work of failed attempts (added to the final info).
 fn solve_once<'s, R, F>(
     sym: &'s ShiftedSymbolic,
@@ -632,29 +662,19 @@ where
         shifts: vec![sigma],
         ..Default::default()
     };
+    // the basis V and W is first touched beside the factorisation, on the core whose half
+    // is factored first (a caller's factorisation may have done the same)
     let factor = match given {
         Some(f) => f,
-        None => factor_at(sym, k, m, sigma, params, &mut info)?,
+        None => {
+            let prefault = |other_done: &AtomicBool| sym.prefault_basis(params, other_done);
+            factor_at(sym, k, m, sigma, params, &mut info, &prefault)?
+        }
     };
     let nu_sigma = factor.inertia().negative;
     let t_iter = Instant::now();
 
-    let b = params.block_size.min(n / 4).max(1);
-    let nev0 = params.n_modes + 7 + nu_sigma;
-    if nev0 + 2 * b > n {
-        return Err(EigenError::TooFewDofs {
-            n,
-            wanted: nev0 + 2 * b,
-        });
-    }
-    let mut mcap = params
-        .max_basis
-        .unwrap_or((4 * nev0 + b).max(nev0 + 3 * b))
-        .max(nev0 + 2 * b);
-    mcap = mcap.div_ceil(b) * b;
-    if mcap + b > n {
-        mcap = ((n - b) / b) * b;
-    }
+    let (b, mcap) = basis_size(n, params, nu_sigma)?;
     // the node blocks of M, and of K (the same when they share their pattern, as the
     // assembled systems do)
     let m_op = SymLower::new(m.symbolic());
@@ -689,8 +709,19 @@ where
     };
     let cols = mcap + b;
     // V and W zero-filled on both cores: their first writes are page faults (37k cabinet:
-    // 0.09 s on one thread, 0.05 s on two)
-    let (mut v, mut w) = rayon::join(|| Mat::<f64>::zeros(n, cols), || Mat::<f64>::zeros(n, cols));
+    // 0.09 s on one thread, 0.05 s on two); the columns touched beside the factorisation
+    // are kept
+    let (mut v, mut w) = match sym.take_basis() {
+        Some((mut v, mut w)) => {
+            let zero = |_, _| 0.0;
+            rayon::join(
+                || v.resize_with(n, cols, zero),
+                || w.resize_with(n, cols, zero),
+            );
+            (v, w)
+        }
+        None => rayon::join(|| Mat::<f64>::zeros(n, cols), || Mat::<f64>::zeros(n, cols)),
+    };
     let mut t = Mat::<f64>::zeros(cols, cols);
 
     // start block: purified random block A⁻¹ M R

@@ -80,8 +80,10 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering as AtomicOrdering};
+
 use super::super::trisolve;
-use super::{FactorKind, Inertia};
+use super::{FactorKind, Inertia, SideJob};
 use crate::eigen::EigenError;
 
 /// Largest separator handled densely (`s² · 8` bytes per dense block: 512 MB at 8000). The
@@ -993,12 +995,23 @@ impl SplitSymbolic {
         kind: FactorKind,
         tol: f64,
         par: Par,
+        side: SideJob<'_>,
     ) -> Result<SplitOutcome, EigenError> {
         let ldlt = kind != FactorKind::Llt;
-        let (r0, r1) = rayon::join(
-            || self.factor_half(0, a_val, ldlt),
-            || self.factor_half(1, a_val, ldlt),
-        );
+        // The core of the half that finishes first runs `side` until the other half is done
+        // (37k cabinet: 0.05–0.2 s of the first factorisation; which half it is varies)
+        let finished = AtomicUsize::new(0);
+        let other_done = AtomicBool::new(false);
+        let run = |h: usize| {
+            let r = self.factor_half(h, a_val, ldlt);
+            if finished.fetch_add(1, AtomicOrdering::AcqRel) == 0 {
+                side(&other_done);
+            } else {
+                other_done.store(true, AtomicOrdering::Release);
+            }
+            r
+        };
+        let (r0, r1) = rayon::join(|| run(0), || run(1));
         let n = self.n;
         let ns = self.ns;
         let off = n - ns;

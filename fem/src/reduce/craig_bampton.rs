@@ -40,6 +40,7 @@
 //! end (on the 37k cabinet with a 90 Hz cutoff, 14 modes: 7.3–8.3 → 6.9–7.3 s, two
 //! interleaved pairs).
 
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
@@ -523,14 +524,36 @@ where
     // LLᵀ of K_ii (σ = 0) is the fixed-interface Lanczos' iteration factor.
     let tt = Instant::now();
     let mut psi = Mat::from_fn(ni, nb, |i, j| -kib[(i, j)]);
+    // the fixed-interface Lanczos' parameters for `n_wanted` modes
+    let lanczos_params = |n_wanted: usize| {
+        let mut p = params.clone();
+        p.n_modes = n_wanted;
+        // A basis of 5·nev columns (the eigen-solver's default is 4·nev + b): the 20 modes of
+        // the cabinets then converge without a thick restart (whose V·Y products cost more
+        // than the extra columns), and the completion check stops the basis early otherwise.
+        p.max_basis = p.max_basis.or(Some(5 * (n_wanted + 7) + p.block_size));
+        p
+    };
+    // with a mode count, that Lanczos' basis (501 MB on the 37k cabinet) is first touched
+    // beside this factorisation, which is its iteration factor
+    let early = match (modes, params.shift) {
+        (ModeSelection::Count(c), None | Some(0.0)) if c > 0 => Some(lanczos_params(c)),
+        _ => None,
+    };
+    let prefault = |done: &AtomicBool| {
+        if let Some(p) = &early {
+            sym.prefault_basis(p, done);
+        }
+    };
     let f0 = sym
-        .factor(
+        .factor_with_side(
             kii.as_ref(),
             mii,
             0.0,
             FactorKind::Llt,
             params.pivot_tolerance,
             params.par,
+            &prefault,
         )
         .map_err(singular)?;
     timing.factor_s = tt.elapsed().as_secs_f64();
@@ -634,13 +657,8 @@ where
         drop(f0);
         project(Mat::zeros(ni, 0).as_ref(), &[], &EigenInfo::default())?
     } else {
-        let mut p = params.clone();
-        p.n_modes = n_wanted;
+        let mut p = lanczos_params(n_wanted);
         p.count_below = cutoff_shift.map(|s| (s, n_wanted));
-        // A basis of 5·nev columns (the eigen-solver's default is 4·nev + b): the 20 modes of
-        // the cabinets then converge without a thick restart (whose V·Y products cost more
-        // than the extra columns), and the completion check stops the basis early otherwise.
-        p.max_basis = p.max_basis.or(Some(5 * (n_wanted + 7) + p.block_size));
         // K_ii is positive definite (factored above), so shift at zero unless told otherwise
         match p.shift {
             None | Some(0.0) => {
