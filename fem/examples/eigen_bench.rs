@@ -22,6 +22,12 @@ use fem::model::ShellModelBuilder;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.is_empty() || args[0].starts_with("--") {
+        eprintln!(
+            "usage: eigen_bench MESH [options]; see the doc comment at the top of fem/examples/eigen_bench.rs"
+        );
+        std::process::exit(2);
+    }
     let mut fixes = Vec::new();
     let mut params = EigenParams::default();
     let mut free = true;

@@ -16,6 +16,12 @@ use fem::reduce::{InterfacePoint, MeshSource, ModeSelection, ReduceOptions, redu
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.is_empty() || args[0].starts_with("--") {
+        eprintln!(
+            "usage: reduce_bench MESH [options]; see the doc comment at the top of fem/examples/reduce_bench.rs"
+        );
+        std::process::exit(2);
+    }
     let mut opts = ReduceOptions::default();
     let mut gasket = false;
     let mut i = 1;
