@@ -50,7 +50,7 @@ use super::{EigenError, EigenParams};
 
 /// Work run beside a split factorisation ([`ShiftedSymbolic::factor_with_side`]); its argument
 /// turns true when the other half is done.
-pub type SideJob<'a> = &'a (dyn Fn(&std::sync::atomic::AtomicBool) + Sync);
+pub type SideJob<'a> = &'a (dyn Fn(&AtomicBool) + Sync);
 
 #[path = "split.rs"]
 mod split;
