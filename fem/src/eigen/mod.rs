@@ -473,11 +473,6 @@ pub(crate) fn residual_floors(
     n_rigid: usize,
     scale: f64,
 ) -> Vec<f64> {
-    // |K| and |M| share the patterns of K and M: only their values are new
-    let abs_values = |a: SparseColMatRef<'_, usize, f64>| -> Vec<f64> {
-        use rayon::prelude::*;
-        a.val().par_iter().map(|v| v.abs()).collect()
-    };
     // most entries in a row of the symmetric matrix: below-diagonal column counts plus the
     // same row's entries left of the diagonal, bounded by twice the longest stored column
     let p = |a: SparseColMatRef<'_, usize, f64>| {
@@ -490,13 +485,18 @@ pub(crate) fn residual_floors(
     let gamma = (p(k).max(p(m)) as f64).sqrt() * f64::EPSILON;
     let phia = Mat::<f64>::from_fn(phi.nrows(), phi.ncols(), |i, j| phi[(i, j)].abs());
     // on the 150k cabinet these four products with copied |K|, |M| patterns took 2.4 s on
-    // one thread
+    // one thread; in parallel with copies of the values 1.5 s, without them 0.6 s
     let par = spmv::PAR_CHUNKED;
     let kp = sym_lower_mul(k, phi, par);
     let mp = sym_lower_mul(m, phi, par);
-    let (kv, mv) = (abs_values(k), abs_values(m));
-    let kap = sym_lower_mul(SparseColMatRef::new(k.symbolic(), &kv), phia.as_ref(), par);
-    let map = sym_lower_mul(SparseColMatRef::new(m.symbolic(), &mv), phia.as_ref(), par);
+    // |K| |φ| and |M| |φ| with the absolute values taken as the entries are read (copies of
+    // |K| and |M| were 390 MB of fresh pages on the 150k cabinet, 0.8 s here)
+    let abs_mul = |a: SparseColMatRef<'_, usize, f64>| {
+        let mut out = Mat::<f64>::zeros(phia.nrows(), phia.ncols());
+        spmv::SymLower::new(a.symbolic()).matmat_abs(a, phia.as_ref(), out.as_mut(), par);
+        out
+    };
+    let (kap, map) = (abs_mul(k), abs_mul(m));
     (0..lambda.len())
         .map(|i| {
             let bound = kap.col(i) + map.col(i) * faer::Scale(lambda[i].abs());

@@ -143,8 +143,37 @@ impl<'a> SymLower<'a> {
         &self,
         a_lower: SparseColMatRef<'_, usize, f64>,
         x: MatRef<'_, f64>,
+        out: MatMut<'_, f64>,
+        par: Par,
+    ) {
+        self.matmat_of(a_lower, x, out, par, false);
+    }
+
+    /// `out = |A| · x`, `|A|` the matrix of the absolute values of `a_lower`'s entries, taken
+    /// as the entries are read (no copy of the values: on the 150k cabinet the two copies
+    /// for `|K|` and `|M|` were 390 MB of fresh pages, 0.8 s here); the same kernels as
+    /// [`SymLower::matmat`]. It serves the rounding floors of the residuals.
+    ///
+    /// # Panics
+    /// As [`SymLower::matmat`].
+    pub fn matmat_abs(
+        &self,
+        a_lower: SparseColMatRef<'_, usize, f64>,
+        x: MatRef<'_, f64>,
+        out: MatMut<'_, f64>,
+        par: Par,
+    ) {
+        self.matmat_of(a_lower, x, out, par, true);
+    }
+
+    /// [`SymLower::matmat`], or [`SymLower::matmat_abs`] for `abs`.
+    fn matmat_of(
+        &self,
+        a_lower: SparseColMatRef<'_, usize, f64>,
+        x: MatRef<'_, f64>,
         mut out: MatMut<'_, f64>,
         par: Par,
+        abs: bool,
     ) {
         assert!(self.serves(a_lower), "the matrix is not on this pattern");
         let n = a_lower.nrows();
@@ -167,25 +196,35 @@ impl<'a> SymLower<'a> {
             let op = out.rb_mut().subcols_mut(c0, w);
             if wide {
                 match w {
-                    1 => self.panel_wide::<1>(a_lower, xp, op, par),
-                    2 => self.panel_wide::<2>(a_lower, xp, op, par),
-                    3 => self.panel_wide::<3>(a_lower, xp, op, par),
-                    4 => self.panel_wide::<4>(a_lower, xp, op, par),
-                    5 => self.panel_wide::<5>(a_lower, xp, op, par),
-                    6 => self.panel_wide::<6>(a_lower, xp, op, par),
-                    7 => self.panel_wide::<7>(a_lower, xp, op, par),
-                    _ => self.panel_wide::<8>(a_lower, xp, op, par),
+                    1 => self.panel_wide::<1>(a_lower, xp, op, par, abs),
+                    2 => self.panel_wide::<2>(a_lower, xp, op, par, abs),
+                    3 => self.panel_wide::<3>(a_lower, xp, op, par, abs),
+                    4 => self.panel_wide::<4>(a_lower, xp, op, par, abs),
+                    5 => self.panel_wide::<5>(a_lower, xp, op, par, abs),
+                    6 => self.panel_wide::<6>(a_lower, xp, op, par, abs),
+                    7 => self.panel_wide::<7>(a_lower, xp, op, par, abs),
+                    _ => self.panel_wide::<8>(a_lower, xp, op, par, abs),
                 }
             } else {
+                // the portable kernel, with the entries' absolute values for `abs`
+                macro_rules! portable {
+                    ($w:literal) => {
+                        if abs {
+                            self.panel::<$w>(a_lower, xp, op, par, accumulate_best::<$w, true>)
+                        } else {
+                            self.panel::<$w>(a_lower, xp, op, par, accumulate_best::<$w, false>)
+                        }
+                    };
+                }
                 match w {
-                    1 => self.panel::<1>(a_lower, xp, op, par, accumulate_best::<1>),
-                    2 => self.panel::<2>(a_lower, xp, op, par, accumulate_best::<2>),
-                    3 => self.panel::<3>(a_lower, xp, op, par, accumulate_best::<3>),
-                    4 => self.panel::<4>(a_lower, xp, op, par, accumulate_best::<4>),
-                    5 => self.panel::<5>(a_lower, xp, op, par, accumulate_best::<5>),
-                    6 => self.panel::<6>(a_lower, xp, op, par, accumulate_best::<6>),
-                    7 => self.panel::<7>(a_lower, xp, op, par, accumulate_best::<7>),
-                    _ => self.panel::<8>(a_lower, xp, op, par, accumulate_best::<8>),
+                    1 => portable!(1),
+                    2 => portable!(2),
+                    3 => portable!(3),
+                    4 => portable!(4),
+                    5 => portable!(5),
+                    6 => portable!(6),
+                    7 => portable!(7),
+                    _ => portable!(8),
                 }
             }
             c0 += w;
@@ -212,6 +251,7 @@ impl<'a> SymLower<'a> {
         x: MatRef<'_, f64>,
         mut out: MatMut<'_, f64>,
         par: Par,
+        abs: bool,
     ) {
         let n = a.nrows();
         debug_assert_eq!(x.ncols(), W);
@@ -225,7 +265,7 @@ impl<'a> SymLower<'a> {
             let all = view(yp, ldy, 0, n);
             // SAFETY: AVX-512F is present (checked by the caller); x and out are n × W with
             // unit row stride and the given column strides; `out` is written only here
-            unsafe { wide::accumulate::<W>(a, &self.group, xp, ldx, all, all, 0, n) };
+            unsafe { wide::accumulate::<W>(a, &self.group, xp, ldx, all, all, 0, n, abs) };
             return;
         }
         // the far rows j1..n of every chunk, column-major (n − j1) × W each, in one zeroed
@@ -259,7 +299,9 @@ impl<'a> SymLower<'a> {
                 let own = view(yv.ptr.wrapping_add(j0), yv.ld, j0, j1 - j0);
                 // SAFETY: as above; the chunks write the disjoint rows j0..j1 of `out` and their
                 // own far blocks, and only read x
-                unsafe { wide::accumulate::<W>(a, &self.group, xv.ptr, xv.ld, own, far, j0, j1) };
+                unsafe {
+                    wide::accumulate::<W>(a, &self.group, xv.ptr, xv.ld, own, far, j0, j1, abs)
+                };
             });
         // out[j1_c ..] += far_c, in chunk order
         let mut offset = 0;
@@ -508,7 +550,7 @@ fn group_at(sym: SymbolicSparseColMatRef<'_, usize>, j: usize) -> ([usize; GROUP
 
 /// [`accumulate`] compiled for AVX2 with FMA when the processor has them (runtime detection;
 /// the `[f64; W]` row operations then use 256-bit registers). Same arithmetic, same order.
-fn accumulate_best<const W: usize>(
+fn accumulate_best<const W: usize, const ABS: bool>(
     a: SparseColMatRef<'_, usize, f64>,
     group: &[bool],
     xt: &[[f64; W]],
@@ -520,7 +562,7 @@ fn accumulate_best<const W: usize>(
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx2,fma")]
-        fn avx2<const W: usize>(
+        fn avx2<const W: usize, const ABS: bool>(
             a: SparseColMatRef<'_, usize, f64>,
             group: &[bool],
             xt: &[[f64; W]],
@@ -529,21 +571,22 @@ fn accumulate_best<const W: usize>(
             j0: usize,
             j1: usize,
         ) {
-            accumulate::<W>(a, group, xt, own, far, j0, j1)
+            accumulate::<W, ABS>(a, group, xt, own, far, j0, j1)
         }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the processor supports AVX2 and FMA (checked at run time).
-            return unsafe { avx2::<W>(a, group, xt, own, far, j0, j1) };
+            return unsafe { avx2::<W, ABS>(a, group, xt, own, far, j0, j1) };
         }
     }
-    accumulate::<W>(a, group, xt, own, far, j0, j1)
+    accumulate::<W, ABS>(a, group, xt, own, far, j0, j1)
 }
 
 /// `y += (L + Lᵀ − diag) x` restricted to the stored columns `j0..j1`: rows `j0..j1` go to
 /// `own` (indexed from `j0`), rows `≥ j1` to `far` (indexed from `j1`, length `n − j1`).
+/// With `ABS` every entry of `L` is taken by its absolute value.
 #[inline(always)]
-fn accumulate<const W: usize>(
+fn accumulate<const W: usize, const ABS: bool>(
     a: SparseColMatRef<'_, usize, f64>,
     group: &[bool],
     xt: &[[f64; W]],
@@ -555,6 +598,7 @@ fn accumulate<const W: usize>(
     let sym = a.symbolic();
     let rows = sym.row_idx();
     let vals = a.val();
+    let val = |p: usize| if ABS { vals[p].abs() } else { vals[p] };
     let mut j = j0;
     while j < j1 {
         if group[j] {
@@ -564,9 +608,9 @@ fn accumulate<const W: usize>(
             let mut yg = [[0.0f64; W]; GROUP];
             // diagonal block: entry (j + r, j + k), r ≥ k, at starts[k] + r − k
             for k in 0..GROUP {
-                axpy(&mut yg[k], vals[starts[k]], &xg[k]);
+                axpy(&mut yg[k], val(starts[k]), &xg[k]);
                 for r in k + 1..GROUP {
-                    let v = vals[starts[k] + r - k];
+                    let v = val(starts[k] + r - k);
                     let xk = xg[k];
                     axpy(&mut yg[r], v, &xk);
                     let xr = xg[r];
@@ -582,7 +626,7 @@ fn accumulate<const W: usize>(
                 let xi = xt[i];
                 let mut acc = [0.0f64; W];
                 for k in 0..GROUP {
-                    let v = tv[k][t];
+                    let v = if ABS { tv[k][t].abs() } else { tv[k][t] };
                     axpy(&mut acc, v, &xg[k]);
                     axpy(&mut yg[k], v, &xi);
                 }
@@ -599,14 +643,14 @@ fn accumulate<const W: usize>(
             j += GROUP;
             continue;
         }
-        one_column::<W>(a, xt, own, far, j, j0, j1);
+        one_column::<W, ABS>(a, xt, own, far, j, j0, j1);
         j += 1;
     }
 }
 
 /// The part of [`accumulate`] of one stored column `j` (not in a node block).
 #[inline(always)]
-fn one_column<const W: usize>(
+fn one_column<const W: usize, const ABS: bool>(
     a: SparseColMatRef<'_, usize, f64>,
     xt: &[[f64; W]],
     own: &mut [[f64; W]],
@@ -622,6 +666,7 @@ fn one_column<const W: usize>(
     let mut yj = [0.0f64; W];
     let range = sym.col_range(j);
     for (&i, &v) in rows[range.clone()].iter().zip(&vals[range]) {
+        let v = if ABS { v.abs() } else { v };
         if i > j {
             axpy(&mut yj, v, &xt[i]);
             let yi = if i < j1 {
@@ -686,7 +731,8 @@ mod wide {
     /// # Safety
     /// The processor has AVX-512F; `x` points to `n × W` values with column stride `ldx`;
     /// `own` and `far` are valid for writes of their rows and columns and are not written by
-    /// anyone else meanwhile; `group` is the node blocks of `a`'s pattern.
+    /// anyone else meanwhile; `group` is the node blocks of `a`'s pattern. With `abs` every
+    /// entry of `L` is taken by its absolute value.
     #[allow(clippy::too_many_arguments)]
     pub(super) unsafe fn accumulate<const W: usize>(
         a: SparseColMatRef<'_, usize, f64>,
@@ -697,15 +743,20 @@ mod wide {
         far: Cols,
         j0: usize,
         j1: usize,
+        abs: bool,
     ) {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as the caller's
         unsafe {
-            x86::accumulate::<W>(a, group, x, ldx, own, far, j0, j1)
+            if abs {
+                x86::accumulate::<W, true>(a, group, x, ldx, own, far, j0, j1)
+            } else {
+                x86::accumulate::<W, false>(a, group, x, ldx, own, far, j0, j1)
+            }
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
-            let _ = (a, group, x, ldx, own, far, j0, j1);
+            let _ = (a, group, x, ldx, own, far, j0, j1, abs);
             unreachable!("AVX-512F kernel off x86-64")
         }
     }
@@ -715,9 +766,9 @@ mod wide {
         use super::super::{GROUP, group_at};
         use super::{Cols, SparseColMatRef};
         use std::arch::x86_64::{
-            __m512d, _mm512_add_pd, _mm512_fmadd_pd, _mm512_mask_storeu_pd, _mm512_maskz_loadu_pd,
-            _mm512_set1_pd, _mm512_setzero_pd, _mm512_shuffle_f64x2, _mm512_unpackhi_pd,
-            _mm512_unpacklo_pd,
+            __m512d, _mm512_abs_pd, _mm512_add_pd, _mm512_fmadd_pd, _mm512_mask_storeu_pd,
+            _mm512_maskz_loadu_pd, _mm512_set1_pd, _mm512_setzero_pd, _mm512_shuffle_f64x2,
+            _mm512_unpackhi_pd, _mm512_unpacklo_pd,
         };
 
         /// The lanes of a node's 6 DOFs.
@@ -766,7 +817,7 @@ mod wide {
         /// See [`super::accumulate`].
         #[target_feature(enable = "avx512f")]
         #[allow(clippy::too_many_arguments)]
-        pub(super) unsafe fn accumulate<const W: usize>(
+        pub(super) unsafe fn accumulate<const W: usize, const ABS: bool>(
             a: SparseColMatRef<'_, usize, f64>,
             group: &[bool],
             x: *const f64,
@@ -790,7 +841,7 @@ mod wide {
                         // one stored column: y_i += a_ij x_j, y_j += a_ij x_i
                         let mut yj = [0.0f64; W];
                         for p in sym.col_range(j) {
-                            let (i, v) = (rows[p], vals[p]);
+                            let (i, v) = (rows[p], if ABS { vals[p].abs() } else { vals[p] });
                             if i > j {
                                 for (c, y) in yj.iter_mut().enumerate() {
                                     *y += v * xv(i, c);
@@ -840,6 +891,7 @@ mod wide {
                     for k in 0..GROUP {
                         for r in k..GROUP {
                             let v = vals[starts[k] + r - k];
+                            let v = if ABS { v.abs() } else { v };
                             d[k][r] = v;
                             d[r][k] = v;
                         }
@@ -863,8 +915,10 @@ mod wide {
                             && tail_rows[t + GROUP - 1] == i + GROUP - 1
                             && (i + GROUP <= j1 || i >= j1);
                         if run {
-                            let b: [__m512d; GROUP] =
-                                std::array::from_fn(|k| _mm512_maskz_loadu_pd(SIX, vp[k].add(t)));
+                            let b: [__m512d; GROUP] = std::array::from_fn(|k| {
+                                let bk = _mm512_maskz_loadu_pd(SIX, vp[k].add(t));
+                                if ABS { _mm512_abs_pd(bk) } else { bk }
+                            });
                             // y_I += B x_J
                             #[allow(clippy::needless_range_loop)] // c indexes xj's rows and y
                             for c in 0..W {
@@ -885,7 +939,10 @@ mod wide {
                             }
                             t += GROUP;
                         } else {
-                            let bi: [f64; GROUP] = std::array::from_fn(|k| *vp[k].add(t));
+                            let bi: [f64; GROUP] = std::array::from_fn(|k| {
+                                let v = *vp[k].add(t);
+                                if ABS { v.abs() } else { v }
+                            });
                             let mut brow = [0.0f64; 8];
                             brow[..GROUP].copy_from_slice(&bi);
                             let row = _mm512_maskz_loadu_pd(SIX, brow.as_ptr());
@@ -915,6 +972,86 @@ mod wide {
             use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
             // SAFETY: a prefetch does not fault
             unsafe { _mm_prefetch::<_MM_HINT_T0>(p.cast()) }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use faer::sparse::{SparseColMat, Triplet};
+    use faer::{Mat, Par};
+
+    use super::SymLower;
+
+    /// A lower triangle on `nodes` nodes of 6 DOFs, node `i` coupled to `i + 1` and `i + 3`
+    /// by full 6 × 6 blocks (node blocks for the kernels), plus one lone column coupled to
+    /// a few DOFs; entries of both signs.
+    fn lower(nodes: usize) -> SparseColMat<usize, f64> {
+        let mut t = Vec::new();
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let n = 6 * nodes + 1;
+        for a in 0..nodes {
+            for b in [a, a + 1, a + 3] {
+                if b >= nodes {
+                    continue;
+                }
+                for ca in 0..6 {
+                    for rb in 0..6 {
+                        let (r, c) = (6 * b + rb, 6 * a + ca);
+                        if r >= c {
+                            t.push(Triplet::new(r, c, next()));
+                        }
+                    }
+                }
+            }
+        }
+        for r in [0, 7, 6 * nodes] {
+            t.push(Triplet::new(6 * nodes, r.min(6 * nodes), next()));
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn abs_product_equals_the_product_with_absolute_values() {
+        // large enough for the parallel chunks at 4 or more columns (PAR_WORK_THRESHOLD)
+        let a = lower(3000);
+        assert!(a.compute_nnz() * 4 >= super::PAR_WORK_THRESHOLD);
+        let n = a.nrows();
+        let abs = SparseColMat::new(
+            a.symbolic().to_owned().unwrap(),
+            a.val().iter().map(|v| v.abs()).collect(),
+        );
+        let op = SymLower::new(a.symbolic());
+        let op_abs = SymLower::new(abs.symbolic());
+        for (w, by_rows) in [1, 3, 6, 7, 8, 11]
+            .into_iter()
+            .flat_map(|w| [(w, false), (w, true)])
+        {
+            // x by columns (the AVX-512F kernel, where the processor has it) or as the
+            // transpose of a row-major array (the portable kernel)
+            let f = |i: usize, j: usize| ((i * 7 + j * 3) % 11) as f64 - 5.0;
+            let xt = Mat::<f64>::from_fn(w, n, |j, i| f(i, j));
+            let xc = Mat::<f64>::from_fn(n, w, f);
+            let x = if by_rows { xt.transpose() } else { xc.as_ref() };
+            assert_eq!(x.row_stride() == 1, !by_rows);
+            for par in [Par::Seq, Par::rayon(2)] {
+                let mut got = Mat::<f64>::zeros(n, w);
+                op.matmat_abs(a.as_ref(), x.as_ref(), got.as_mut(), par);
+                let mut want = Mat::<f64>::zeros(n, w);
+                op_abs.matmat(abs.as_ref(), x.as_ref(), want.as_mut(), par);
+                let err = (&got - &want).norm_max() / want.norm_max();
+                assert!(err < 1e-14, "w {w}: relative error {err}");
+                // and it is not the plain product
+                let mut plain = Mat::<f64>::zeros(n, w);
+                op.matmat(a.as_ref(), x.as_ref(), plain.as_mut(), par);
+                assert!((&plain - &want).norm_max() > 1e-3 * want.norm_max());
+            }
         }
     }
 }
