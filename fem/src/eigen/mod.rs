@@ -487,16 +487,24 @@ pub(crate) fn residual_floors(
     // on the 150k cabinet these four products with copied |K|, |M| patterns took 2.4 s on
     // one thread; in parallel with copies of the values 1.5 s, without them 0.6 s
     let par = spmv::PAR_CHUNKED;
-    let kp = sym_lower_mul(k, phi, par);
-    let mp = sym_lower_mul(m, phi, par);
+    // the node blocks found once for the four products (K and M share their pattern when
+    // they come from the assembler)
+    let k_op = spmv::SymLower::new(k.symbolic());
+    let m_op = if k_op.serves(m) {
+        k_op.clone()
+    } else {
+        spmv::SymLower::new(m.symbolic())
+    };
+    let kp = k_op.mul(k, phi, par);
+    let mp = m_op.mul(m, phi, par);
     // |K| |φ| and |M| |φ| with the absolute values taken as the entries are read (copies of
     // |K| and |M| were 390 MB of fresh pages on the 150k cabinet, 0.8 s here)
-    let abs_mul = |a: SparseColMatRef<'_, usize, f64>| {
+    let abs_mul = |op: &spmv::SymLower<'_>, a: SparseColMatRef<'_, usize, f64>| {
         let mut out = Mat::<f64>::zeros(phia.nrows(), phia.ncols());
-        spmv::SymLower::new(a.symbolic()).matmat_abs(a, phia.as_ref(), out.as_mut(), par);
+        op.matmat_abs(a, phia.as_ref(), out.as_mut(), par);
         out
     };
-    let (kap, map) = (abs_mul(k), abs_mul(m));
+    let (kap, map) = (abs_mul(&k_op, k), abs_mul(&m_op, m));
     (0..lambda.len())
         .map(|i| {
             let bound = kap.col(i) + map.col(i) * faer::Scale(lambda[i].abs());
