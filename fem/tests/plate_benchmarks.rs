@@ -6,6 +6,10 @@
 //!   Reference frequencies (Hz): 0.421, 1.029, 2.582, 3.306, 3.753, 6.555.
 //! - Simply supported square plate (`simply_supported_plate.toml`), same plate, Navier
 //!   closed form `f_mn = (π/2) ((m/a)² + (n/b)²) √(D / (ρ t))`.
+//! - NAFEMS FV32, the cantilevered tapered membrane: 10 m long, 5 m wide at the clamped root
+//!   and 1 m at the free tip, 0.05 m, same steel; in-plane modes only (the membrane with
+//!   its drilling rotations: `ux`, `uy`, `rz` kept), the root clamped in all of them.
+//!   Reference frequencies (Hz): 44.623, 130.03, 162.70, 246.05, 379.90, 391.44.
 //!
 //! The generalized problem `K φ = λ M φ` is reduced to the standard form with the
 //! Cholesky factor of M, `L⁻¹ K L⁻ᵀ y = λ y`, and solved by faer's dense
@@ -49,6 +53,32 @@ fn section() -> ShellSection {
 
 /// NAFEMS FV16 published frequencies (Hz).
 const FV16: [f64; 6] = [0.421, 1.029, 2.582, 3.306, 3.753, 6.555];
+
+/// NAFEMS FV32 published frequencies (Hz).
+const FV32: [f64; 6] = [44.623, 130.03, 162.70, 246.05, 379.90, 391.44];
+
+/// FV32's lowest six in-plane frequencies (Hz) on `nx` quads along the length and `ny`
+/// across (a structured trapezoid: the half-width falls linearly from 2.5 m to 0.5 m).
+fn fv32_frequencies(nx: usize, ny: usize) -> Vec<f64> {
+    let nn = nx + 1;
+    let id = |i: usize, j: usize| j * nn + i;
+    let pos = |k: usize| {
+        let (i, j) = (k % nn, k / nn);
+        let x = A * i as f64 / nx as f64;
+        let w = 2.5 - 0.2 * x;
+        Point3::new(x, -w + 2.0 * w * j as f64 / ny as f64, 0.0)
+    };
+    let mut sys = Dense::new(nn * (ny + 1), &[0, 1, 5], |k, _| k % nn == 0);
+    for j in 0..ny {
+        for i in 0..nx {
+            let q = [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)];
+            let e = ShellQuad::new(q.map(pos), section()).unwrap();
+            let (ke, me) = (e.stiffness(), e.mass(MassKind::Consistent));
+            sys.add(&q, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
+        }
+    }
+    sys.lowest(6)
+}
 
 /// Navier frequencies of the simply supported square plate, first six (Hz).
 fn navier() -> [f64; 6] {
@@ -100,34 +130,7 @@ fn frequencies(n: usize, mesh: Mesh, support: Support, mass: MassKind, all_dofs:
             Support::SimplySupported => (i == 0 || j == 0 || i == n || j == n) && c < 3,
         }
     };
-    // global (node, component) -> equation number or None
-    let mut eq = vec![None; 6 * nn * nn];
-    let mut neq = 0;
-    for k in 0..nn * nn {
-        for &c in &comps {
-            if !fixed(k, c) {
-                eq[6 * k + c] = Some(neq);
-                neq += 1;
-            }
-        }
-    }
-    let mut kg = vec![0.0; neq * neq];
-    let mut mg = vec![0.0; neq * neq];
-    let mut scatter =
-        |nodes: &[usize], ke: &dyn Fn(usize, usize) -> f64, me: &dyn Fn(usize, usize) -> f64| {
-            for (a, &na) in nodes.iter().enumerate() {
-                for ca in 0..6 {
-                    let Some(p) = eq[6 * na + ca] else { continue };
-                    for (b, &nb) in nodes.iter().enumerate() {
-                        for cb in 0..6 {
-                            let Some(q) = eq[6 * nb + cb] else { continue };
-                            kg[q * neq + p] += ke(6 * a + ca, 6 * b + cb);
-                            mg[q * neq + p] += me(6 * a + ca, 6 * b + cb);
-                        }
-                    }
-                }
-            }
-        };
+    let mut sys = Dense::new(nn * nn, &comps, fixed);
     let sec = section();
     for j in 0..n {
         for i in 0..n {
@@ -140,7 +143,7 @@ fn frequencies(n: usize, mesh: Mesh, support: Support, mass: MassKind, all_dofs:
                     };
                     let e = ShellQuad::with_options(q.map(pos), sec, opts).unwrap();
                     let (ke, me) = (e.stiffness(), e.mass(mass));
-                    scatter(&q, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
+                    sys.add(&q, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
                 }
                 Mesh::Overlapped => {
                     for t in [
@@ -151,7 +154,7 @@ fn frequencies(n: usize, mesh: Mesh, support: Support, mass: MassKind, all_dofs:
                     ] {
                         let e = ShellTriangle::new(t.map(pos), sec).unwrap();
                         let (ke, me) = (e.stiffness() * 0.5, e.mass(mass) * 0.5);
-                        scatter(&t, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
+                        sys.add(&t, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
                     }
                 }
                 Mesh::Triangles => {
@@ -163,13 +166,75 @@ fn frequencies(n: usize, mesh: Mesh, support: Support, mass: MassKind, all_dofs:
                     for t in tris {
                         let e = ShellTriangle::new(t.map(pos), sec).unwrap();
                         let (ke, me) = (e.stiffness(), e.mass(mass));
-                        scatter(&t, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
+                        sys.add(&t, &|r, c| ke[(r, c)], &|r, c| me[(r, c)]);
                     }
                 }
             }
         }
     }
-    generalized_lowest(&kg, &mg, neq, 6)
+    sys.lowest(6)
+}
+
+/// A dense `K`, `M` pair over the free (node, component) DOFs of a mesh, six components per
+/// node of which only `comps` are kept.
+struct Dense {
+    /// (node, component) → equation number, `None` if fixed or not kept.
+    eq: Vec<Option<usize>>,
+    neq: usize,
+    k: Vec<f64>,
+    m: Vec<f64>,
+}
+
+impl Dense {
+    fn new(n_nodes: usize, comps: &[usize], fixed: impl Fn(usize, usize) -> bool) -> Self {
+        let mut eq = vec![None; 6 * n_nodes];
+        let mut neq = 0;
+        for k in 0..n_nodes {
+            for &c in comps {
+                if !fixed(k, c) {
+                    eq[6 * k + c] = Some(neq);
+                    neq += 1;
+                }
+            }
+        }
+        Self {
+            eq,
+            neq,
+            k: vec![0.0; neq * neq],
+            m: vec![0.0; neq * neq],
+        }
+    }
+
+    /// Adds one element's 6-DOF-per-node matrices on `nodes`.
+    fn add(
+        &mut self,
+        nodes: &[usize],
+        ke: &dyn Fn(usize, usize) -> f64,
+        me: &dyn Fn(usize, usize) -> f64,
+    ) {
+        let neq = self.neq;
+        for (a, &na) in nodes.iter().enumerate() {
+            for ca in 0..6 {
+                let Some(p) = self.eq[6 * na + ca] else {
+                    continue;
+                };
+                for (b, &nb) in nodes.iter().enumerate() {
+                    for cb in 0..6 {
+                        let Some(q) = self.eq[6 * nb + cb] else {
+                            continue;
+                        };
+                        self.k[q * neq + p] += ke(6 * a + ca, 6 * b + cb);
+                        self.m[q * neq + p] += me(6 * a + ca, 6 * b + cb);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Lowest `count` frequencies (Hz).
+    fn lowest(&self, count: usize) -> Vec<f64> {
+        generalized_lowest(&self.k, &self.m, self.neq, count)
+    }
 }
 
 /// Lowest `count` frequencies (Hz) of `K φ = ω² M φ` (dense, column-major).
@@ -224,6 +289,52 @@ fn label(mesh: Mesh) -> &'static str {
         Mesh::Triangles => "DKT triangles",
         Mesh::Overlapped => "overlapped DKT",
     }
+}
+
+/// The membrane with drilling rotations on distorted (trapezoidal) quads of aspect ratio up
+/// to 5: all six in-plane modes of FV32 within 1 % on 32 × 8 quads, every error falling
+/// under refinement, the largest at about second order. Measured (release), error in % on
+/// 8 × 2 / 16 × 4 / 32 × 8 quads: mode 1 −0.45/−0.05/+0.002, 2 +1.61/+0.69/+0.23, 3
+/// +0.67/+0.21/+0.06, 4 +5.34/+1.78/+0.53, 5 +4.63/+3.18/+0.88, 6 +7.12/+0.71/+0.22 (each
+/// against the reference of its rank). The same meshes made by Gmsh and run through `fem
+/// modal --fix root --fix plate:uz,rx,ry` give the same frequencies to the printed digits;
+/// 64 × 32 there: 44.625, 130.12, 162.72, 246.42, 380.77, 391.59 Hz. Leaving `rz` free at the
+/// root instead softens mode 1 (38.2/42.4/44.0 Hz): a clamp holds the drilling rotation too.
+#[test]
+fn nafems_fv32_tapered_membrane_converges_within_one_percent() {
+    let meshes = [(8, 2), (16, 4), (32, 8)];
+    let errs: Vec<Vec<f64>> = meshes
+        .iter()
+        .map(|&(nx, ny)| {
+            let f = fv32_frequencies(nx, ny);
+            eprintln!("FV32 {nx}x{ny}: {f:.4?}");
+            errors(&f, &FV32)
+        })
+        .collect();
+    for (e, (nx, ny)) in errs.iter().zip(meshes) {
+        eprintln!(
+            "  {nx}x{ny} errors %: {:+.3?}",
+            e.iter().map(|v| 100.0 * v).collect::<Vec<_>>()
+        );
+    }
+    let fine = &errs[2];
+    assert!(
+        max_abs(fine) < 0.01,
+        "FV32 32x8 off by more than 1 %: {fine:?}"
+    );
+    for m in 0..6 {
+        assert!(
+            errs[2][m].abs() < errs[1][m].abs(),
+            "FV32 mode {} does not converge: {:?}",
+            m + 1,
+            errs.iter().map(|e| e[m]).collect::<Vec<_>>()
+        );
+    }
+    let rate = max_abs(&errs[1]) / max_abs(fine);
+    assert!(
+        rate > 3.0,
+        "FV32 largest error falls only {rate:.2}x per halving"
+    );
 }
 
 #[test]
