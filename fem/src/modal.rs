@@ -25,11 +25,20 @@ use crate::model::ShellModel;
 /// σ = −(2π f)², unless [`EigenParams::shift`] is given.
 pub const FREE_FREE_SHIFT_HZ: f64 = 1.0;
 
+/// Most elastic modes a [`ModalOptions::cutoff_hz`] may select: beyond, the Lanczos basis
+/// (about 5 columns per mode, two copies of `n` values each) outgrows a laptop's memory on the
+/// models drumvib is for, so the run stops with a message instead.
+pub const MAX_CUTOFF_MODES: usize = 1000;
+
 /// Options of a modal analysis.
 #[derive(Debug, Clone)]
 pub struct ModalOptions {
-    /// Elastic modes wanted (default 6).
+    /// Elastic modes wanted (default 6); ignored with [`Self::cutoff_hz`].
     pub n_modes: usize,
+    /// All elastic modes below this frequency (Hz) instead of [`Self::n_modes`] (ANSYS'
+    /// `MODOPT,LANB,,,FREQE`): the inertia of `K − σ_c M` at `σ_c = (2π f_c)²` counts them, and
+    /// the same count is their Sturm check, so no factorisation follows the iteration.
+    pub cutoff_hz: Option<f64>,
     /// Consistent (default) or lumped mass.
     pub mass: MassKind,
     /// Supports; none means free–free.
@@ -42,6 +51,7 @@ impl Default for ModalOptions {
     fn default() -> Self {
         ModalOptions {
             n_modes: 6,
+            cutoff_hz: None,
             mass: MassKind::Consistent,
             fixes: Vec::new(),
             eigen: EigenParams::default(),
@@ -300,6 +310,42 @@ pub fn modal_with_system(
     let coords: Vec<[f64; 3]> = model.mesh.nodes.iter().map(|p| [p.x, p.y, p.z]).collect();
     let r_full = rigid_body_influence(&coords, [com.x, com.y, com.z]);
     let r = Mat::from_fn(dm.n_free(), 6, |i, j| r_full[(dm.full[i] as usize, j)]);
+    let singular = |e: EigenError| match e {
+        EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. } => {
+            singular_error(model, &sys.assembler, dof, free_free)
+        }
+        e => e.into(),
+    };
+    // With a cutoff: count the modes below it (rigid-body ones included) by the inertia at
+    // σ_c; the count is then the Sturm check of the modes found (`count_below`).
+    let cutoff = match opts.cutoff_hz {
+        Some(fc) => Some(
+            cutoff_count(sys, fc, free_free, &params).map_err(|e| match e {
+                // K − σ_c M has a zero pivot at a positive shift: an eigenvalue at the cutoff (a
+                // mechanism's is at zero and fails the iteration's factorisation at σ = 0 instead)
+                EigenError::SingularMatrix { .. } | EigenError::NotPositiveDefinite { .. } => {
+                    FemError::Input(format!(
+                        "K − σM is singular at the cutoff {fc} Hz: a natural frequency lies there \
+                     (to rounding); move the cutoff by a fraction of a hertz"
+                    ))
+                }
+                e => e.into(),
+            })?,
+        ),
+        None => None,
+    };
+    if let Some(c) = &cutoff {
+        if c.elastic > MAX_CUTOFF_MODES {
+            return Err(FemError::Input(format!(
+                "{} elastic modes lie below {} Hz, more than one run computes \
+                 ({MAX_CUTOFF_MODES}): lower the cutoff, or ask for a number of modes instead",
+                c.elastic, c.frequency_hz
+            )));
+        }
+        // at least one, so the iteration runs (its modes above the cutoff are dropped below)
+        params.n_modes = c.elastic.max(1);
+        params.count_below = Some((c.shift, c.count));
+    }
     if free_free && params.deflate.is_none() {
         // A free structure's six rigid-body motions are null vectors of K (the elements
         // are exact for rigid motion: see the rigid-body tests): the iteration runs
@@ -317,15 +363,24 @@ pub fn modal_with_system(
         Some(sym) => solve_sparse_with_symbolic(sym, sys.k(), sys.m(), &params),
         None => solve_sparse(sys.k(), sys.m(), &params),
     };
-    let sol: EigenSolution = match solved {
-        Ok(s) => s,
-        Err(
-            EigenError::SingularMatrix { dof, .. } | EigenError::NotPositiveDefinite { dof, .. },
-        ) => {
-            return Err(singular_error(model, &sys.assembler, dof, free_free));
+    let mut sol: EigenSolution = solved.map_err(singular)?;
+    if let Some(c) = &cutoff {
+        sol.info.factorizations += 1;
+        sol.info.factorization_time += c.time;
+        keep_below(&mut sol, c.shift);
+        // the count at the cutoff is the Sturm check of the modes kept (the iteration's own
+        // check, when it factored again, covered a wider set)
+        if sol.eigenvalues.len() != c.count {
+            return Err(EigenError::MissedModes {
+                expected: c.count,
+                found: sol.eigenvalues.len(),
+                shift: c.shift,
+            }
+            .into());
         }
-        Err(e) => return Err(e.into()),
-    };
+        sol.info.sturm_count = c.count;
+        sol.info.sturm_shift = c.shift;
+    }
     if !free_free && sol.n_rigid > 0 {
         let (node, dof) = dominant_dof(&sol.vectors, 0, &sys.assembler, model);
         return Err(FemError::Singular {
@@ -380,6 +435,83 @@ pub fn modal_with_system(
         total_mass,
         timing,
     })
+}
+
+/// The modes below a cutoff frequency, counted by the inertia at its shift.
+struct CutoffCount {
+    frequency_hz: f64,
+    /// σ_c = (2π f_c)² (rad²/s²).
+    shift: f64,
+    /// Eigenvalues below σ_c, rigid-body ones included.
+    count: usize,
+    /// Of them elastic: all but the six rigid-body modes of a free model.
+    elastic: usize,
+    /// The factorisation's wall time.
+    time: Duration,
+}
+
+/// Factors `K − σ_c M` at the cutoff `fc` (Hz) and counts its negative pivots.
+fn cutoff_count(
+    sys: &System,
+    fc: f64,
+    free_free: bool,
+    params: &EigenParams,
+) -> Result<CutoffCount, EigenError> {
+    if !(fc.is_finite() && fc > 0.0) {
+        return Err(EigenError::InvalidParameter {
+            name: "cutoff",
+            reason: format!("the cutoff frequency {fc} Hz must be positive"),
+        });
+    }
+    let shift = (TAU * fc).powi(2);
+    let own;
+    let sym = match &sys.analysis {
+        Some(a) => a.as_ref(),
+        None => {
+            own = ShiftedSymbolic::new(sys.k(), sys.m(), &params.ordering)?;
+            &own
+        }
+    };
+    let t = Instant::now();
+    let f = sym.factor(
+        sys.k(),
+        sys.m(),
+        shift,
+        params.indefinite_factor,
+        params.pivot_tolerance,
+        params.par,
+    )?;
+    let count = f.inertia().negative;
+    drop(f);
+    Ok(CutoffCount {
+        frequency_hz: fc,
+        shift,
+        count,
+        elastic: count.saturating_sub(if free_free { 6 } else { 0 }),
+        time: t.elapsed(),
+    })
+}
+
+/// Drops the elastic modes at or above `shift` (the iteration found at least one, and may
+/// report a cluster reaching past the cutoff).
+fn keep_below(sol: &mut EigenSolution, shift: f64) {
+    let n = sol.eigenvalues.len();
+    let keep: Vec<usize> = (0..n)
+        .filter(|&i| i < sol.n_rigid || sol.eigenvalues[i] < shift)
+        .collect();
+    if keep.len() == n {
+        return;
+    }
+    let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    sol.eigenvalues = pick(&sol.eigenvalues);
+    sol.frequencies_hz = pick(&sol.frequencies_hz);
+    sol.relative_residuals = pick(&sol.relative_residuals);
+    if sol.info.residual_floors.len() == n {
+        sol.info.residual_floors = pick(&sol.info.residual_floors);
+    }
+    sol.vectors = Mat::from_fn(sol.vectors.nrows(), keep.len(), |r, j| {
+        sol.vectors[(r, keep[j])]
+    });
 }
 
 fn dominant_dof(

@@ -208,6 +208,81 @@ fn free_free_plate_six_rigid_modes_and_dense_agreement() {
     }
 }
 
+/// `ModalOptions::cutoff_hz` returns exactly the modes below the cutoff: the same
+/// frequencies as a run asking for more modes (to 1e-9), their number given by the inertia at
+/// the cutoff, which settles the Sturm check (no third factorisation); on a free plate the six
+/// rigid-body modes come on top (also on a model small enough for the dense solver); a cutoff
+/// below the first mode gives none; a non-positive one is refused.
+#[test]
+fn a_cutoff_selects_exactly_the_modes_below_it() {
+    let steel = ShellSection::new(2e-3, Material::steel_reference());
+    for (mesh, fixes) in [
+        (
+            plate_mesh(12, 8, 0.6, 0.4, false),
+            vec![Fix::parse("x0").unwrap()],
+        ),
+        (plate_mesh(6, 4, 0.6, 0.4, false), vec![]),
+        // 36 DOFs: the dense solver's path
+        (plate_mesh(2, 1, 0.6, 0.4, false), vec![]),
+    ] {
+        let model = ShellModelBuilder::new(mesh, steel).build().unwrap();
+        let run = |n_modes: usize, cutoff_hz: Option<f64>| {
+            modal(
+                &model,
+                &ModalOptions {
+                    n_modes,
+                    cutoff_hz,
+                    fixes: fixes.clone(),
+                    ..Default::default()
+                },
+            )
+        };
+        let all = run(10, None).unwrap();
+        let rigid = all.n_rigid;
+        let f: Vec<f64> = all.modes[rigid..].iter().map(|m| m.frequency_hz).collect();
+        // the cutoff in the widest relative gap among modes 3–9
+        let k = (3..10)
+            .max_by(|&a, &b| {
+                let gap = |i: usize| (f[i] - f[i - 1]) / f[i];
+                gap(a).total_cmp(&gap(b))
+            })
+            .unwrap();
+        let fc = 0.5 * (f[k - 1] + f[k]);
+        let r = run(6, Some(fc)).unwrap();
+        assert_eq!(r.n_rigid, rigid);
+        assert_eq!(r.modes.len() - r.n_rigid, k, "modes below {fc} Hz");
+        for (m, &e) in r.modes[rigid..].iter().zip(&f) {
+            assert!(
+                (m.frequency_hz - e).abs() <= 1e-9 * e,
+                "{} vs {e}",
+                m.frequency_hz
+            );
+            assert!(m.relative_residual < 1e-8);
+        }
+        assert_eq!(r.shapes.ncols(), r.modes.len());
+        let info = &r.solution_info;
+        assert_eq!(info.sturm_count, rigid + k);
+        assert!(
+            (info.sturm_shift - (std::f64::consts::TAU * fc).powi(2)).abs()
+                < 1e-6 * info.sturm_shift
+        );
+        assert_eq!(
+            info.factorizations, 2,
+            "the count at the cutoff is the Sturm check"
+        );
+        // below the first mode: none (the rigid-body modes of the free plate only)
+        let none = run(6, Some(0.5 * f[0])).unwrap();
+        assert_eq!(none.modes.len(), rigid);
+        assert_eq!(none.solution_info.sturm_count, rigid);
+        for bad in [0.0, -5.0, f64::NAN] {
+            assert!(
+                matches!(run(6, Some(bad)), Err(FemError::Eigen(_))),
+                "cutoff {bad} accepted"
+            );
+        }
+    }
+}
+
 /// Deflation of known null vectors (`EigenParams::deflate`) on a free plate: the six
 /// rigid-body motions, three of them only (the iteration finds the other three), and six
 /// vectors that are not null vectors (not deflated, the iteration finds all six) give the

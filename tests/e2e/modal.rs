@@ -77,6 +77,56 @@ fn free_free_reports_rigid_modes_apart() {
     assert!(stdout.contains("free-free"), "{stdout}");
 }
 
+/// `--cutoff`: the modes below it, the same as those of a run asking for more, and the
+/// cutoff in the JSON.
+#[test]
+fn a_cutoff_gives_the_modes_below_it() {
+    let dir = scratch("modal_cutoff");
+    let frequencies = |json: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap()
+    };
+    let many = dir.join("many.json");
+    fem_ok(&[
+        "modal",
+        "meshes/cabinet_2k.msh",
+        "--modes",
+        "10",
+        "--json",
+        many.to_str().unwrap(),
+    ]);
+    let below = dir.join("below.json");
+    let stdout = fem_ok(&[
+        "modal",
+        "meshes/cabinet_2k.msh",
+        "--cutoff",
+        "58Hz",
+        "--json",
+        below.to_str().unwrap(),
+    ]);
+    let f = |v: &serde_json::Value| -> Vec<f64> {
+        v["frequencies_hz"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (all, cut) = (frequencies(&many), frequencies(&below));
+    let expected: Vec<f64> = f(&all).into_iter().filter(|&x| x < 58.0).collect();
+    assert!(!expected.is_empty() && expected.len() < 10, "{expected:?}");
+    let got = f(&cut);
+    assert_eq!(got.len(), expected.len(), "{got:?} vs {expected:?}");
+    for (g, e) in got.iter().zip(&expected) {
+        assert!((g - e).abs() < 1e-9 * e, "{g} vs {e}");
+    }
+    assert_eq!(cut["cutoff_hz"], 58.0);
+    assert_eq!(all["cutoff_hz"], serde_json::Value::Null);
+    assert!(
+        stdout.contains(&format!("{} modes below 58 Hz", expected.len())),
+        "{stdout}"
+    );
+}
+
 #[test]
 fn bad_input_is_refused_with_what_to_fix() {
     let cases: &[(&[&str], &str)] = &[
@@ -100,6 +150,29 @@ fn bad_input_is_refused_with_what_to_fix() {
         (
             &["modal", "meshes/cabinet_2k.msh", "--fix", "feet:uz"],
             "node",
+        ),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--cutoff=-3Hz"],
+            "positive",
+        ),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--cutoff", "5kHz"],
+            "more than one run computes",
+        ),
+        (
+            &["modal", "meshes/cabinet_2k.msh", "--cutoff", "3 mm"],
+            "--cutoff",
+        ),
+        (
+            &[
+                "modal",
+                "meshes/cabinet_2k.msh",
+                "--cutoff",
+                "50Hz",
+                "--modes",
+                "3",
+            ],
+            "cannot be used with",
         ),
     ];
     for (args, needle) in cases {

@@ -56,8 +56,12 @@ pub struct ModalArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Number of elastic modes.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 6, conflicts_with = "cutoff")]
     pub modes: usize,
+    /// All elastic modes below this frequency instead (e.g. 200Hz); their count is the inertia
+    /// at the cutoff, which is also their Sturm check.
+    #[arg(long, value_name = "HZ")]
+    pub cutoff: Option<String>,
     /// Write the results as JSON.
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
@@ -230,8 +234,19 @@ pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
     if a.modes == 0 {
         bail!("--modes must be at least 1");
     }
+    let cutoff_hz = match &a.cutoff {
+        Some(c) => {
+            let f = parse(c, Kind::Frequency).context("--cutoff")?;
+            if !(f.is_finite() && f > 0.0) {
+                bail!("--cutoff {c}: the cutoff frequency must be positive, e.g. 200Hz");
+            }
+            Some(f)
+        }
+        None => None,
+    };
     let opts = ModalOptions {
         n_modes: a.modes,
+        cutoff_hz,
         mass: if a.model.lumped {
             MassKind::Lumped
         } else {
@@ -247,9 +262,9 @@ pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
         export_mtx(&s.model, &sys, dir)?;
     }
     let r = modal_with_system(&s.model, &sys, &opts)?;
-    print_stdout(&render(a, &s, &r, read_s));
+    print_stdout(&render(a, &s, &r, opts.cutoff_hz, read_s));
     if let Some(j) = &a.json {
-        write_atomic(j, json(&s, &r, read_s).as_bytes())?;
+        write_atomic(j, json(&s, &r, opts.cutoff_hz, read_s).as_bytes())?;
         print_stdout(&format!("wrote {}\n", j.display()));
     }
     if let Some(v) = &a.vtu {
@@ -259,7 +274,13 @@ pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
+fn render(
+    a: &ModalArgs,
+    s: &Setup,
+    r: &ModalResult,
+    cutoff_hz: Option<f64>,
+    read_s: f64,
+) -> String {
     let mut o = String::new();
     let _ = (|| -> std::fmt::Result {
         for n in &s.notes {
@@ -274,11 +295,18 @@ fn render(a: &ModalArgs, s: &Setup, r: &ModalResult, read_s: f64) -> String {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
+        let elastic = r.modes.len() - r.n_rigid;
+        let wanted = match cutoff_hz {
+            Some(f) => format!(
+                "{elastic} mode{} below {f} Hz",
+                if elastic == 1 { "" } else { "s" }
+            ),
+            None => format!("{} modes", a.modes),
+        };
         writeln!(
             o,
-            "{}: {} modes, supports: {supports}, {} mass",
+            "{}: {wanted}, supports: {supports}, {} mass",
             a.model.mesh.display(),
-            a.modes,
             if a.model.lumped {
                 "lumped"
             } else {
@@ -370,12 +398,13 @@ fn factor_rate_gflops(r: &ModalResult) -> f64 {
     }
 }
 
-fn json(s: &Setup, r: &ModalResult, read_s: f64) -> String {
+fn json(s: &Setup, r: &ModalResult, cutoff_hz: Option<f64>, read_s: f64) -> String {
     let elastic: Vec<&fem::modal::Mode> = r.modes.iter().filter(|m| !m.rigid_body).collect();
     let info = &r.solution_info;
     let v = serde_json::json!({
         "frequencies_hz": elastic.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(),
         "rigid_body_modes": r.n_rigid,
+        "cutoff_hz": cutoff_hz,
         "modes": elastic,
         "rigid_modes": r.modes.iter().filter(|m| m.rigid_body).collect::<Vec<_>>(),
         "model": {
