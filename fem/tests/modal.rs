@@ -78,9 +78,9 @@ pub fn plate_mesh(nx: usize, ny: usize, a: f64, b: f64, triangles: bool) -> Mesh
 
 /// Every mode within 1 % of its reference and with a relative residual below 1e-8; the
 /// errors are printed (`--nocapture`) for the README's table.
-fn assert_within_one_percent(label: &str, r: &fem::modal::ModalResult, reference: &[f64]) {
-    assert!(r.modes.len() >= reference.len());
-    for (m, f) in r.modes.iter().zip(reference) {
+fn assert_within_one_percent(label: &str, modes: &[fem::modal::Mode], reference: &[f64]) {
+    assert!(modes.len() >= reference.len());
+    for (m, f) in modes.iter().zip(reference) {
         let err = (m.frequency_hz - f) / f;
         eprintln!(
             "{label}: {:.4} Hz vs {f} Hz ({:+.2} %)",
@@ -130,7 +130,30 @@ fn nafems_fv16_cantilever_plate_within_one_percent() {
     )
     .unwrap();
     assert_eq!(r.n_rigid, 0);
-    assert_within_one_percent("FV16 16x16", &r, &reference);
+    assert_within_one_percent("FV16 16x16", &r.modes, &reference);
+}
+
+/// NAFEMS FV12, the free thin square plate (10 m, 0.05 m, E = 200 GPa, ν = 0.3, ρ = 8000
+/// kg/m³), through the sparse pipeline free–free on a 16 × 16 quad mesh: six rigid-body modes
+/// apart and the six elastic frequencies within 1 % of the published 1.622, 2.360, 2.922,
+/// 4.233, 4.233, 7.416 Hz, the repeated pair found twice. Measured (release): +0.06, 0.00,
+/// +0.05, −0.85, −0.85, −0.74 %; on 32 × 32 (Gmsh, `fem modal`) 1.6220, 2.3595, 2.9225,
+/// 4.1918, 4.1918, 7.3568 Hz: as for FV16, the converged thin-plate values of modes 4–6 lie
+/// 0.8–1.0 % below the published ones.
+#[test]
+fn nafems_fv12_free_plate_within_one_percent() {
+    let reference = [1.622, 2.360, 2.922, 4.233, 4.233, 7.416];
+    let model = ShellModelBuilder::new(plate_mesh(16, 16, 10.0, 10.0, false), nafems_section())
+        .build()
+        .unwrap();
+    let r = modal(&model, &ModalOptions::default()).unwrap();
+    assert_eq!(r.n_rigid, 6);
+    assert_within_one_percent("FV12 16x16", &r.modes[r.n_rigid..], &reference);
+    let (f4, f5) = (r.modes[9].frequency_hz, r.modes[10].frequency_hz);
+    assert!(
+        (f4 - f5).abs() < 1e-6 * f4,
+        "the repeated pair: {f4} vs {f5}"
+    );
 }
 
 /// Simply supported square plate (Navier): w = 0 on all edges, in-plane motion held only
@@ -154,7 +177,7 @@ fn simply_supported_plate_matches_navier_within_one_percent() {
         },
     )
     .unwrap();
-    assert_within_one_percent("simply supported 16x16", &r, &reference);
+    assert_within_one_percent("simply supported 16x16", &r.modes, &reference);
 }
 
 /// A free plate has exactly six rigid-body modes, reported apart, and the requested number
