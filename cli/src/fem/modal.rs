@@ -234,14 +234,9 @@ pub fn run(a: &ModalArgs) -> anyhow::Result<()> {
     if a.modes == 0 {
         bail!("--modes must be at least 1");
     }
+    // (a non-positive cutoff is refused by the analysis)
     let cutoff_hz = match &a.cutoff {
-        Some(c) => {
-            let f = parse(c, Kind::Frequency).context("--cutoff")?;
-            if !(f.is_finite() && f > 0.0) {
-                bail!("--cutoff {c}: the cutoff frequency must be positive, e.g. 200Hz");
-            }
-            Some(f)
-        }
+        Some(c) => Some(parse(c, Kind::Frequency).context("--cutoff")?),
         None => None,
     };
     let opts = ModalOptions {
