@@ -292,12 +292,13 @@ fn label(mesh: Mesh) -> &'static str {
 }
 
 /// The membrane with drilling rotations on distorted (trapezoidal) quads of aspect ratio up
-/// to 5: all six in-plane modes of FV32 within 1 % on 32 × 8 quads, every error falling
+/// to 2.5: all six in-plane modes of FV32 within 1 % on 32 × 8 quads, every error falling
 /// under refinement, the largest at about second order. Measured (release), error in % on
 /// 8 × 2 / 16 × 4 / 32 × 8 quads: mode 1 −0.45/−0.05/+0.002, 2 +1.61/+0.69/+0.23, 3
 /// +0.67/+0.21/+0.06, 4 +5.34/+1.78/+0.53, 5 +4.63/+3.18/+0.88, 6 +7.12/+0.71/+0.22 (each
-/// against the reference of its rank). The same meshes made by Gmsh and run through `fem
-/// modal --fix root --fix plate:uz,rx,ry` give the same frequencies to the printed digits;
+/// against the reference of its rank). The 16 × 4 and 32 × 8 meshes made by Gmsh and run
+/// through `fem modal --fix root --fix plate:uz,rx,ry` give the same frequencies to the
+/// printed digits;
 /// 64 × 32 there: 44.625, 130.12, 162.72, 246.42, 380.77, 391.59 Hz. Leaving `rz` free at the
 /// root instead softens mode 1 (38.2/42.4/44.0 Hz): a clamp holds the drilling rotation too.
 #[test]
