@@ -14,8 +14,8 @@ use crate::assembly::{Assembler, DofMap, lower_node_graph, singular_error};
 use crate::constraint::{Fix, fixed_dofs};
 use crate::eigen::metis::metis_nested_dissection_of_graph;
 use crate::eigen::{
-    EigenError, EigenParams, EigenSolution, Ordering, ShiftedSymbolic, participation,
-    rigid_body_influence, solve_sparse, solve_sparse_with_symbolic,
+    DENSE_FALLBACK_DOFS, EigenError, EigenParams, EigenSolution, Ordering, ShiftedSymbolic,
+    participation, rigid_body_influence, solve_sparse, solve_sparse_with_symbolic,
 };
 use crate::element::MassKind;
 use crate::error::FemError;
@@ -318,9 +318,20 @@ pub fn modal_with_system(
     };
     // With a cutoff: count the modes below it (rigid-body ones included) by the inertia at
     // σ_c; the count is then the Sturm check of the modes found (`count_below`).
+    // one symbolic analysis for the count and the iteration: the system's, or made here once
+    // a cutoff needs it (models too small for it go to the dense solver)
+    let own;
+    let analysis = match &sys.analysis {
+        Some(a) => Some(a.as_ref()),
+        None if opts.cutoff_hz.is_some() && sys.assembler.n() >= DENSE_FALLBACK_DOFS => {
+            own = ShiftedSymbolic::new(sys.k(), sys.m(), &params.ordering)?;
+            Some(&own)
+        }
+        None => None,
+    };
     let cutoff = match opts.cutoff_hz {
-        Some(fc) => Some(
-            cutoff_count(sys, fc, free_free, &params).map_err(|e| match e {
+        Some(fc) => Some(cutoff_count(sys, analysis, fc, free_free, &params).map_err(
+            |e| match e {
                 // K − σ_c M has a zero pivot at a positive shift: an eigenvalue at the cutoff (a
                 // mechanism's is at zero and fails the iteration's factorisation at σ = 0 instead)
                 EigenError::SingularMatrix { .. } | EigenError::NotPositiveDefinite { .. } => {
@@ -330,8 +341,8 @@ pub fn modal_with_system(
                     ))
                 }
                 e => e.into(),
-            })?,
-        ),
+            },
+        )?),
         None => None,
     };
     if let Some(c) = &cutoff {
@@ -359,7 +370,7 @@ pub fn modal_with_system(
         let nev = params.n_modes + 7;
         params.max_basis = params.max_basis.or(Some(5 * nev + params.block_size));
     }
-    let solved = match &sys.analysis {
+    let solved = match analysis {
         Some(sym) => solve_sparse_with_symbolic(sym, sys.k(), sys.m(), &params),
         None => solve_sparse(sys.k(), sys.m(), &params),
     };
@@ -450,9 +461,11 @@ struct CutoffCount {
     time: Duration,
 }
 
-/// Factors `K − σ_c M` at the cutoff `fc` (Hz) and counts its negative pivots.
+/// Factors `K − σ_c M` at the cutoff `fc` (Hz) and counts its negative pivots, on `analysis`
+/// (or one made for this count: a model small enough for the dense solver).
 fn cutoff_count(
     sys: &System,
+    analysis: Option<&ShiftedSymbolic>,
     fc: f64,
     free_free: bool,
     params: &EigenParams,
@@ -465,8 +478,8 @@ fn cutoff_count(
     }
     let shift = (TAU * fc).powi(2);
     let own;
-    let sym = match &sys.analysis {
-        Some(a) => a.as_ref(),
+    let sym = match analysis {
+        Some(a) => a,
         None => {
             own = ShiftedSymbolic::new(sys.k(), sys.m(), &params.ordering)?;
             &own

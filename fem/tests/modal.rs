@@ -5,7 +5,7 @@ use fem::FemError;
 use fem::constraint::{DofMask, Fix};
 use fem::element::{MassKind, Material, PointMass, ShellSection};
 use fem::mesh::{Element, ElementKind, Entity, Mesh};
-use fem::modal::{ModalOptions, assemble_system, modal};
+use fem::modal::{ModalOptions, assemble_system, modal, modal_with_system};
 use fem::model::ShellModelBuilder;
 use nalgebra::Point3;
 
@@ -293,6 +293,20 @@ fn a_cutoff_selects_exactly_the_modes_below_it() {
             info.factorizations, 2,
             "the count at the cutoff is the Sturm check"
         );
+        // on a system assembled without the symbolic analysis, which the count then makes
+        // once for itself and the iteration
+        let bare = assemble_system(&model, &fixes, MassKind::Consistent).unwrap();
+        assert!(bare.analysis.is_none());
+        let opts = ModalOptions {
+            cutoff_hz: Some(fc),
+            fixes: fixes.clone(),
+            ..Default::default()
+        };
+        let again = modal_with_system(&model, &bare, &opts).unwrap();
+        assert_eq!(again.modes.len(), r.modes.len());
+        for (a, b) in again.modes.iter().zip(&r.modes).skip(rigid) {
+            assert!((a.frequency_hz - b.frequency_hz).abs() <= 1e-9 * b.frequency_hz);
+        }
         // below the first mode: none (the rigid-body modes of the free plate only)
         let none = run(6, Some(0.5 * f[0])).unwrap();
         assert_eq!(none.modes.len(), rigid);
