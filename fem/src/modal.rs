@@ -15,7 +15,7 @@ use crate::constraint::{Fix, fixed_dofs};
 use crate::eigen::metis::metis_nested_dissection_of_graph;
 use crate::eigen::{
     DENSE_FALLBACK_DOFS, EigenError, EigenParams, EigenSolution, Ordering, ShiftedSymbolic,
-    participation, rigid_body_influence, solve_sparse, solve_sparse_with_symbolic,
+    count_below, participation, rigid_body_influence, solve_sparse, solve_sparse_with_symbolic,
 };
 use crate::element::MassKind;
 use crate::error::FemError;
@@ -316,10 +316,8 @@ pub fn modal_with_system(
         }
         e => e.into(),
     };
-    // With a cutoff: count the modes below it (rigid-body ones included) by the inertia at
-    // σ_c; the count is then the Sturm check of the modes found (`count_below`).
-    // one symbolic analysis for the count and the iteration: the system's, or made here once
-    // a cutoff needs it (models too small for it go to the dense solver)
+    // one symbolic analysis for the cutoff's count and the iteration: the system's, or made
+    // here once a cutoff needs it (models too small for it go to the dense solver)
     let own;
     let analysis = match &sys.analysis {
         Some(a) => Some(a.as_ref()),
@@ -329,6 +327,8 @@ pub fn modal_with_system(
         }
         None => None,
     };
+    // With a cutoff: count the modes below it (rigid-body ones included) by the inertia at
+    // σ_c; the count is then the Sturm check of the modes found (`count_below`).
     let cutoff = match opts.cutoff_hz {
         Some(fc) => Some(cutoff_count(sys, analysis, fc, free_free, &params).map_err(
             |e| match e {
@@ -486,16 +486,7 @@ fn cutoff_count(
         }
     };
     let t = Instant::now();
-    let f = sym.factor(
-        sys.k(),
-        sys.m(),
-        shift,
-        params.indefinite_factor,
-        params.pivot_tolerance,
-        params.par,
-    )?;
-    let count = f.inertia().negative;
-    drop(f);
+    let count = count_below(sym, sys.k(), sys.m(), shift, params)?;
     Ok(CutoffCount {
         frequency_hz: fc,
         shift,

@@ -82,7 +82,7 @@ fn free_free_reports_rigid_modes_apart() {
 #[test]
 fn a_cutoff_gives_the_modes_below_it() {
     let dir = scratch("modal_cutoff");
-    let frequencies = |json: &std::path::Path| -> serde_json::Value {
+    let read_json = |json: &std::path::Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap()
     };
     let many = dir.join("many.json");
@@ -111,7 +111,7 @@ fn a_cutoff_gives_the_modes_below_it() {
             .map(|x| x.as_f64().unwrap())
             .collect()
     };
-    let (all, cut) = (frequencies(&many), frequencies(&below));
+    let (all, cut) = (read_json(&many), read_json(&below));
     let expected: Vec<f64> = f(&all).into_iter().filter(|&x| x < 58.0).collect();
     assert!(!expected.is_empty() && expected.len() < 10, "{expected:?}");
     let got = f(&cut);

@@ -206,6 +206,32 @@ pub fn sturm_check(
     sturm_inner(sym, k, m, eigenvalues, sigma_c, params, &mut info)
 }
 
+/// The number of eigenvalues of `K φ = λ M φ` below `shift` (Sylvester's law of inertia):
+/// the negative pivots of `K − shift·M`, factored with `params.indefinite_factor` as the Sturm
+/// check factors it; the factor is dropped. Used for that check and for the mode counts of a
+/// cutoff frequency (`fem modal --cutoff`, `fem reduce --cutoff`).
+///
+/// # Errors
+/// Factorisation errors ([`EigenError::SingularMatrix`] when `shift` is an eigenvalue to
+/// rounding).
+pub fn count_below(
+    sym: &ShiftedSymbolic,
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    shift: f64,
+    params: &EigenParams,
+) -> Result<usize, EigenError> {
+    let f = sym.factor(
+        k,
+        m,
+        shift,
+        params.indefinite_factor,
+        params.pivot_tolerance,
+        params.par,
+    )?;
+    Ok(f.inertia().negative)
+}
+
 fn sturm_inner(
     sym: &ShiftedSymbolic,
     k: SparseColMatRef<'_, usize, f64>,
@@ -217,16 +243,9 @@ fn sturm_inner(
 ) -> Result<usize, EigenError> {
     info.factorizations += 1;
     let t = Instant::now();
-    let f = sym.factor(
-        k,
-        m,
-        sigma_c,
-        params.indefinite_factor,
-        params.pivot_tolerance,
-        params.par,
-    );
+    let expected = count_below(sym, k, m, sigma_c, params);
     info.factorization_time += t.elapsed();
-    let expected = f?.inertia().negative;
+    let expected = expected?;
     let found = eigenvalues.iter().filter(|&&l| l < sigma_c).count();
     info.sturm_count = expected;
     info.sturm_shift = sigma_c;

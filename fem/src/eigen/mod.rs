@@ -56,7 +56,7 @@ use faer::{Mat, MatRef, Par};
 pub use dense::solve_dense;
 pub use factor::{FactorKind, Inertia, Ordering, ShiftedFactor, ShiftedSymbolic, SideJob};
 pub use lanczos::{
-    DENSE_FALLBACK_DOFS, STURM_RETRIES, solve_sparse, solve_sparse_with_factor,
+    DENSE_FALLBACK_DOFS, STURM_RETRIES, count_below, solve_sparse, solve_sparse_with_factor,
     solve_sparse_with_factor_and, solve_sparse_with_symbolic, sturm_check,
 };
 pub use spmv::{SymLower, sym_lower_matmat, sym_lower_mul};

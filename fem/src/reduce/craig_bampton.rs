@@ -58,7 +58,7 @@ use crate::constraint::DOF_NAMES;
 use crate::eigen::metis::metis_nested_dissection_of_graph;
 use crate::eigen::{
     EigenError, EigenInfo, EigenParams, FactorKind, Ordering, ShiftedSymbolic, SymLower,
-    rigid_body_influence, solve_sparse_with_factor_and, solve_sparse_with_symbolic,
+    count_below, rigid_body_influence, solve_sparse_with_factor_and, solve_sparse_with_symbolic,
 };
 use crate::element::MassKind;
 use crate::model::ShellModel;
@@ -592,17 +592,8 @@ where
                 )));
             }
             let sigma = (2.0 * std::f64::consts::PI * fc).powi(2);
-            let f = sym
-                .factor(
-                    kii.as_ref(),
-                    mii,
-                    sigma,
-                    params.indefinite_factor,
-                    params.pivot_tolerance,
-                    params.par,
-                )
-                .map_err(singular)?;
-            (f.inertia().negative, Some(sigma))
+            let count = count_below(&sym, kii.as_ref(), mii, sigma, params).map_err(singular)?;
+            (count, Some(sigma))
         }
     };
     // T = [I 0; Ψ Φ], K̂ = TᵀKT, M̂ = TᵀMT, orthonormalisation, then the caller's `after`.
